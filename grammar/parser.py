@@ -1,0 +1,463 @@
+"""Parse ``.sign`` text into :mod:`grammar.syntax` trees.
+
+The grammar (``sign.lark``) ships as package data and is compiled once per
+process. Lark's errors are turned into :class:`~grammar.errors.SignSyntaxError`
+with the place, the source line, a caret and what was expected, in words.
+"""
+
+from __future__ import annotations
+
+import functools
+import threading
+from collections.abc import Iterator
+from importlib import resources
+from typing import Any
+
+from lark import Lark, Token, Transformer, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
+from lark.exceptions import VisitError
+
+from grammar import syntax as ast
+from grammar.errors import SemioticsError, SignSyntaxError
+
+__all__ = ["parse", "TERMINAL_WORDS"]
+
+#: How each terminal is named in messages.
+TERMINAL_WORDS: dict[str, str] = {
+    "SIGN": "'sign'",
+    "QUERY": "'query'",
+    "INCLUDE": "'include'",
+    "NAME_KW": "'name'",
+    "PERCEPT": "'percept'",
+    "MEANING": "'meaning'",
+    "ACTION": "'action'",
+    "CELL": "'cell'",
+    "POSITION": "'position'",
+    "NOT": "'not'",
+    "WORLD": "'world'",
+    "LEARNER": "'learner'",
+    "EXPERIMENT": "'experiment'",
+    "IMPLIES": "':-'",
+    "COLON": "':'",
+    "LBRACE": "'{'",
+    "RBRACE": "'}'",
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "COMMA": "','",
+    "DOT": "'.'",
+    "SEMI": "';'",
+    "MINUS": "'-'",
+    "CMP": "a comparison (= != < <= > >=)",
+    "VAR": "a variable (?name)",
+    "NAME": "a name",
+    "STRING": "a string",
+    "FLOAT": "a number",
+    "INT": "an integer",
+    "NEWLINE": "a new line",
+    "_SEP": "a new line or ';'",
+    "$END": "end of file",
+}
+
+# Where the grammar expects a NAME, say what that name is for.
+_NAME_ROLES = {
+    frozenset({"NAME", "RBRACE"}): "'}' or a setting name",
+}
+
+# Sets of terminals that read better as one word.
+_GROUPS: tuple[tuple[frozenset[str], str], ...] = (
+    (frozenset({"NOT", "NAME", "STRING", "INT", "FLOAT", "VAR"}), "a literal (atom, 'not' atom or comparison)"),
+    (frozenset({"NAME", "STRING", "INT", "FLOAT", "VAR"}), "a term (name, string, number or ?variable)"),
+    (frozenset({"NAME", "STRING", "INT", "FLOAT"}), "a value (name, string or number)"),
+    (frozenset({"INT", "FLOAT"}), "a number"),
+)
+
+
+class _Separators:
+    """Post-lexer: newlines and ';' separate settings inside blocks only.
+
+    Inside a world/learner/experiment block (and outside parentheses) a run of
+    newlines or semicolons becomes one ``_SEP`` token, and one is inserted
+    before the closing brace. Everywhere else newlines are dropped and ``;``
+    is left for the parser to reject.
+    """
+
+    always_accept = ("NEWLINE", "SEMI", "RBRACE")
+
+    def process(self, stream: Iterator[Token]) -> Iterator[Token]:
+        in_block = False
+        pending_kind = 0  # 1 after BLOCK_KIND, 2 after its NAME
+        parens = 0
+        last_emitted: str | None = None
+        for tok in stream:
+            kind = tok.type
+            if not in_block:
+                if kind == "NEWLINE":
+                    continue
+                if kind in ("WORLD", "LEARNER", "EXPERIMENT"):
+                    pending_kind = 1
+                elif pending_kind == 1 and kind == "NAME":
+                    pending_kind = 2
+                elif pending_kind == 2 and kind == "LBRACE":
+                    in_block, pending_kind, parens = True, 0, 0
+                else:
+                    pending_kind = 0
+                last_emitted = kind
+                yield tok
+                continue
+            if kind in ("NEWLINE", "SEMI"):
+                if parens > 0:
+                    if kind == "SEMI":
+                        yield tok
+                    continue
+                if last_emitted not in ("LBRACE", "_SEP"):
+                    last_emitted = "_SEP"
+                    yield Token.new_borrow_pos("_SEP", tok.value, tok)
+                continue
+            if kind == "LPAR":
+                parens += 1
+            elif kind == "RPAR":
+                parens = max(parens - 1, 0)
+            elif kind == "RBRACE" and parens == 0:
+                if last_emitted not in ("LBRACE", "_SEP"):
+                    yield Token.new_borrow_pos("_SEP", "", tok)
+                in_block = False
+            last_emitted = kind
+            yield tok
+
+
+def _unescape(token: Token, source: ast.Source) -> str:
+    body = str(token)[1:-1]
+    out: list[str] = []
+    i = 0
+    escapes = {"n": "\n", "t": "\t", '"': '"', "\\": "\\"}
+    while i < len(body):
+        ch = body[i]
+        if ch == "\\":
+            nxt = body[i + 1]
+            if nxt not in escapes:
+                pos = ast.Position(
+                    source.file, token.line or 0, (token.column or 0) + i + 1, source
+                )
+                raise SignSyntaxError(
+                    f"unknown escape '\\{nxt}' in a string",
+                    pos,
+                    "expected one of \\n \\t \\\" \\\\",
+                )
+            out.append(escapes[nxt])
+            i += 2
+        else:
+            out.append(ch)
+            i += 1
+    return "".join(out)
+
+
+class _ToSyntax(Transformer[Token, Any]):
+    """Map lark's tree onto :mod:`grammar.syntax` dataclasses."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        # Set before each parse (under _LOCK): the parser and this transformer
+        # are built once and shared.
+        self.source = ast.Source("<string>", "")
+
+    def _pos(self, token: Token) -> ast.Position:
+        return ast.Position(self.source.file, token.line or 0, token.column or 0, self.source)
+
+    # ---- terms ----------------------------------------------------------
+    def var(self, children: list[Token]) -> ast.Var:
+        tok = children[0]
+        return ast.Var(str(tok)[1:], self._pos(tok))
+
+    def const(self, children: list[Token]) -> ast.Const:
+        tok = children[0]
+        value: ast.Value
+        if tok.type == "STRING":
+            value = ast.Text(_unescape(tok, self.source))
+        elif tok.type == "INT":
+            value = int(tok)
+        elif tok.type == "FLOAT":
+            value = float(tok)
+        else:
+            value = str(tok)
+        return ast.Const(value, self._pos(tok))
+
+    # ---- logic ------------------------------------------------------------
+    def atom(self, children: list[Any]) -> ast.Atom:
+        name = children[0]
+        args = tuple(
+            c for c in children[1:] if isinstance(c, (ast.Var, ast.Const))
+        )
+        return ast.Atom(str(name), args, self._pos(name))
+
+    def negation(self, children: list[Any]) -> ast.Negation:
+        return ast.Negation(children[1], self._pos(children[0]))
+
+    def comparison(self, children: list[Any]) -> ast.Comparison:
+        left, op, right = children
+        return ast.Comparison(str(op), left, right, left.position)
+
+    def clause(self, children: list[Any]) -> ast.Clause:
+        head = children[0]
+        body = tuple(
+            c for c in children[1:] if isinstance(c, (ast.Atom, ast.Negation, ast.Comparison))
+        )
+        return ast.Clause(head, body, head.position)
+
+    def query(self, children: list[Any]) -> ast.Query:
+        return ast.Query(children[1], self._pos(children[0]))
+
+    def include(self, children: list[Any]) -> ast.Include:
+        return ast.Include(_unescape(children[1], self.source), self._pos(children[0]))
+
+    # ---- signs --------------------------------------------------------------
+    def name_field(self, children: list[Token]) -> tuple[str, Any, ast.Position]:
+        return ("label", ast.Text(_unescape(children[1], self.source)), self._pos(children[0]))
+
+    def percept_field(self, children: list[Any]) -> tuple[str, Any, ast.Position]:
+        return ("percept", children[1], self._pos(children[0]))
+
+    def cell_percept(self, children: list[Token]) -> ast.CellPercept:
+        ints = [c for c in children if c.type == "INT"]
+        return ast.CellPercept(int(ints[0]), int(ints[1]), self._pos(children[0]))
+
+    def position_percept(self, children: list[Token]) -> ast.PositionPercept:
+        return ast.PositionPercept(self._pos(children[0]))
+
+    def sensor_list(self, children: list[Token]) -> ast.SensorList:
+        names = [c for c in children if c.type == "NAME"]
+        return ast.SensorList(
+            tuple(str(n) for n in names),
+            tuple(self._pos(n) for n in names),
+            self._pos(names[0]),
+        )
+
+    def meaning_field(self, children: list[Any]) -> tuple[str, Any, ast.Position]:
+        clauses = tuple(c for c in children if isinstance(c, ast.Clause))
+        return ("meaning", clauses, self._pos(children[0]))
+
+    def action_field(self, children: list[Token]) -> tuple[str, Any, ast.Position]:
+        kind = str(children[1])
+        ints = [c for c in children if c.type == "INT"]
+        field = ast.ActionField(kind, int(ints[0]), int(ints[1]), self._pos(children[1]))
+        return ("action", field, self._pos(children[0]))
+
+    def sign_decl(self, children: list[Any]) -> ast.SignDecl:
+        keyword, name = children[0], children[1]
+        parent_tok = children[3] if len(children) > 3 else None
+        labels: list[ast.Text] = []
+        label_pos: list[ast.Position] = []
+        percepts: list[ast.Percept] = []
+        meanings: list[tuple[ast.Clause, ...]] = []
+        actions: list[ast.ActionField] = []
+        for child in children:
+            if not isinstance(child, tuple):
+                continue
+            kind, value, pos = child
+            if kind == "label":
+                labels.append(value)
+                label_pos.append(pos)
+            elif kind == "percept":
+                percepts.append(value)
+            elif kind == "meaning":
+                meanings.append(value)
+            elif kind == "action":
+                actions.append(value)
+        parent = None
+        parent_pos = None
+        if isinstance(parent_tok, Token) and parent_tok.type == "NAME":
+            parent = str(parent_tok)
+            parent_pos = self._pos(parent_tok)
+        return ast.SignDecl(
+            str(name),
+            parent,
+            tuple(labels),
+            tuple(percepts),
+            tuple(meanings),
+            tuple(actions),
+            self._pos(keyword),
+            tuple(label_pos),
+            parent_pos,
+        )
+
+    # ---- blocks ---------------------------------------------------------------
+    def call(self, children: list[Any]) -> ast.Call:
+        name = children[0]
+        args = tuple(
+            c for c in children[1:] if isinstance(c, (ast.Const, ast.Call, ast.Word))
+        )
+        return ast.Call(str(name), args, self._pos(name))
+
+    def word(self, children: list[Token]) -> ast.Word:
+        first = children[0]
+        prev = first
+        for tok in children[1:]:
+            if tok.line != prev.line or tok.column != (prev.column or 0) + len(prev):
+                raise SignSyntaxError(
+                    "spaces are not allowed inside a hyphenated word",
+                    self._pos(tok),
+                    f"write '{''.join(str(c) for c in children)}' without spaces",
+                )
+            prev = tok
+        return ast.Word("".join(str(c) for c in children), self._pos(first))
+
+    def setting(self, children: list[Any]) -> ast.Setting:
+        key = children[0]
+        values = tuple(children[1:])
+        return ast.Setting(str(key), values, self._pos(key))
+
+    def block(self, children: list[Any]) -> ast.Block:
+        kind, name = children[0], children[1]
+        settings = tuple(c for c in children if isinstance(c, ast.Setting))
+        return ast.Block(str(kind), str(name), settings, self._pos(kind), self._pos(name))
+
+    def start(self, children: list[Any]) -> tuple[Any, ...]:
+        return tuple(children)
+
+
+def _expected_words(expected: set[str]) -> str:
+    names = set(expected)
+    if "WORLD" in names or "SIGN" in names:
+        return "expected a statement (sign, fact, rule, query, world, learner, experiment or include)"
+    role = _NAME_ROLES.get(frozenset(names - {"NEWLINE", "SEMI"}))
+    if role:
+        return f"expected {role}"
+    names -= {"NEWLINE", "SEMI"}
+    groups: list[str] = []
+    for members, word in _GROUPS:
+        if members <= names:
+            names -= members
+            groups.append(word)
+    words = sorted(groups + [TERMINAL_WORDS.get(n, n.lower()) for n in names])
+    if not words:
+        return "expected nothing more here"
+    if len(words) == 1:
+        return f"expected {words[0]}"
+    return "expected " + ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def _describe_token(tok: Token) -> str:
+    if tok.type == "$END":
+        return "end of file"
+    if tok.type in ("NEWLINE", "_SEP") and tok.value in ("\n", "\r\n", ""):
+        return "a new line"
+    bare = {"NAME": "name", "INT": "integer", "FLOAT": "number", "VAR": "variable"}
+    if tok.type in bare:
+        return f"{bare[tok.type]} '{tok.value}'"
+    if tok.type == "STRING":
+        return f"string {tok.value}"
+    return TERMINAL_WORDS.get(tok.type, tok.type)
+
+
+_LOCK = threading.Lock()
+_BUILDER = _ToSyntax()
+
+
+@functools.lru_cache(maxsize=1)
+def _parser() -> Lark:
+    """The LALR parser, built once; it runs :class:`_ToSyntax` inline (no tree)."""
+    grammar_text = resources.files("grammar").joinpath("sign.lark").read_text("utf-8")
+    return Lark(
+        grammar_text,
+        parser="lalr",
+        lexer="contextual",
+        propagate_positions=True,
+        strict=True,
+        maybe_placeholders=True,
+        postlex=_Separators(),
+        transformer=_BUILDER,
+    )
+
+
+def _parser_expects(err: UnexpectedToken) -> set[str]:
+    """The terminals the parser state accepts (the lexer's view is wider)."""
+    try:
+        choices = err.interactive_parser.accepts()
+    except Exception:  # pragma: no cover - older lark without choices()
+        return set(err.expected)
+    return {name for name in choices if name.lstrip("_").isupper() or name == "$END"}
+
+
+def _state_expects(err: UnexpectedCharacters) -> set[str]:
+    """Terminals the parser state accepts (keywords included, unlike ``allowed``)."""
+    state = getattr(err, "state", None)
+    try:
+        table = state.parse_conf.parse_table.states[state.position]  # type: ignore[union-attr]
+    except (AttributeError, KeyError, TypeError):
+        return set(err.allowed or ()) - {"NEWLINE", "SEMI", "RBRACE"}
+    return {name for name in table if name.lstrip("_").isupper() or name == "$END"}
+
+
+def _syntax_error(err: UnexpectedInput, source: ast.Source) -> SignSyntaxError:
+    line = getattr(err, "line", 0) or 0
+    column = getattr(err, "column", 0) or 0
+    if isinstance(err, UnexpectedToken):
+        tok = err.token
+        if tok.type == "$END":
+            lines = source.text.splitlines() or [""]
+            line, column = len(lines), len(lines[-1]) + 1
+        pos = ast.Position(source.file, line, column, source)
+        return SignSyntaxError(
+            f"unexpected {_describe_token(tok)}", pos, _expected_words(_parser_expects(err))
+        )
+    if isinstance(err, UnexpectedCharacters):
+        pos = ast.Position(source.file, line, column, source)
+        at = err.pos_in_stream or 0
+        char = source.text[at] if at < len(source.text) else ""
+        if char == '"':
+            return SignSyntaxError("unterminated string", pos, 'close it with \'"\' on the same line')
+        expected = _state_expects(err)
+        hint = _expected_words(expected) if expected else None
+        if char in "@#" and hint is not None:
+            hint += f"; a sign's paper name is a quoted string, e.g. name \"{char}\""
+        return SignSyntaxError(f"unexpected character {char!r}", pos, hint)
+    pos = ast.Position(source.file, line, column, source)
+    return SignSyntaxError(str(err).splitlines()[0], pos)
+
+
+def parse(text: str, file: str = "<string>") -> ast.Program:
+    """Parse one ``.sign`` text (includes are not followed here).
+
+    Parameters
+    ----------
+    text
+        The source text.
+    file
+        The name used in positions and messages.
+
+    Returns
+    -------
+    Program
+        The statements, in order.
+
+    Raises
+    ------
+    SignSyntaxError
+        When the text is not in the language.
+
+    Examples
+    --------
+    >>> program = parse('sign food { name "F" }\\nis_a(food, object).')
+    >>> [type(s).__name__ for s in program.statements]
+    ['SignDecl', 'Clause']
+    >>> program.statements[1].head.position
+    Position(file='<string>', line=2, column=1)
+    >>> parse("sign {")
+    Traceback (most recent call last):
+    ...
+    grammar.errors.SignSyntaxError: <string>:1:6: error: unexpected '{'
+        sign {
+             ^
+    expected a name
+    """
+    source = ast.Source(file, text)
+    parser = _parser()
+    try:
+        with _LOCK:
+            _BUILDER.source = source
+            statements = parser.parse(text)
+    except UnexpectedInput as err:
+        raise _syntax_error(err, source) from None
+    except VisitError as err:
+        if isinstance(err.orig_exc, SemioticsError):
+            raise err.orig_exc from None
+        raise
+    return ast.Program(file, statements)

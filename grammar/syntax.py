@@ -1,0 +1,351 @@
+"""The syntax tree of a ``.sign`` file: frozen dataclasses with positions.
+
+Positions are kept out of equality and hashing (``compare=False``), so a file
+and its pretty-printed form give equal trees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = [
+    "Source",
+    "Position",
+    "Text",
+    "Value",
+    "Var",
+    "Const",
+    "Term",
+    "Atom",
+    "Negation",
+    "Comparison",
+    "Literal",
+    "Clause",
+    "Query",
+    "Include",
+    "CellPercept",
+    "PositionPercept",
+    "SensorList",
+    "Percept",
+    "ActionField",
+    "SignDecl",
+    "Call",
+    "Word",
+    "SettingValue",
+    "Setting",
+    "Block",
+    "Statement",
+    "Program",
+    "format_value",
+]
+
+
+@dataclass(frozen=True)
+class Source:
+    """A text and the file it came from, so errors can quote the line."""
+
+    file: str
+    text: str = field(repr=False)
+
+    def line(self, number: int) -> str | None:
+        lines = self.text.splitlines()
+        if 1 <= number <= len(lines):
+            return lines[number - 1]
+        return None
+
+
+@dataclass(frozen=True)
+class Position:
+    """A place in a source file (1-based line and column).
+
+    Examples
+    --------
+    >>> str(Position("paper.sign", 3, 7))
+    'paper.sign:3:7'
+    """
+
+    file: str
+    line: int
+    column: int
+    source: Source | None = field(default=None, compare=False, repr=False, hash=False)
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+    def source_line(self) -> str | None:
+        return None if self.source is None else self.source.line(self.line)
+
+
+@dataclass(frozen=True, order=True)
+class Text:
+    """A quoted string constant, kept apart from identifier constants.
+
+    ``food`` (an identifier) and ``"food"`` (a string) are different constants.
+
+    Examples
+    --------
+    >>> Text("@") == "@"
+    False
+    >>> str(Text('say "hi"'))
+    '"say \\\\"hi\\\\""'
+    """
+
+    value: str
+
+    def __str__(self) -> str:
+        escaped = (
+            self.value.replace("\\", "\\\\")
+            .replace('"', '\\"')
+            .replace("\n", "\\n")
+            .replace("\t", "\\t")
+        )
+        return f'"{escaped}"'
+
+
+#: A constant of the logic: an identifier (``str``), a quoted string
+#: (:class:`Text`), or a number.
+Value = str | Text | int | float
+
+
+def format_value(value: Value) -> str:
+    """Write a constant as it is written in the language.
+
+    Examples
+    --------
+    >>> format_value(Text("@")), format_value("food"), format_value(-1), format_value(0.5)
+    ('"@"', 'food', '-1', '0.5')
+    """
+    if isinstance(value, bool):
+        raise TypeError("booleans are not constants of the language")
+    if isinstance(value, float):
+        text = repr(value)
+        return text if ("." in text or "e" in text or "n" in text) else text + ".0"
+    return str(value)
+
+
+@dataclass(frozen=True)
+class Var:
+    """A variable, written ``?name``; ``name`` excludes the question mark."""
+
+    name: str
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return f"?{self.name}"
+
+
+@dataclass(frozen=True)
+class Const:
+    """A constant term."""
+
+    value: Value
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return format_value(self.value)
+
+
+Term = Var | Const
+
+
+@dataclass(frozen=True)
+class Atom:
+    """``predicate(arg, ...)``; a bare ``predicate`` has no arguments."""
+
+    predicate: str
+    args: tuple[Term, ...]
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def arity(self) -> int:
+        return len(self.args)
+
+    def variables(self) -> list[str]:
+        return [a.name for a in self.args if isinstance(a, Var)]
+
+    def __str__(self) -> str:
+        if not self.args:
+            return self.predicate
+        return f"{self.predicate}({', '.join(str(a) for a in self.args)})"
+
+
+@dataclass(frozen=True)
+class Negation:
+    """``not atom`` in a rule body."""
+
+    atom: Atom
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return f"not {self.atom}"
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """``left OP right`` with OP one of ``= != < <= > >=``."""
+
+    op: str
+    left: Term
+    right: Term
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return f"{self.left} {self.op} {self.right}"
+
+
+Literal = Atom | Negation | Comparison
+
+
+@dataclass(frozen=True)
+class Clause:
+    """A fact (empty body) or a rule ``head :- body.``"""
+
+    head: Atom
+    body: tuple[Literal, ...] = ()
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def is_fact(self) -> bool:
+        return not self.body
+
+    def __str__(self) -> str:
+        if not self.body:
+            return f"{self.head}."
+        return f"{self.head} :- {', '.join(str(b) for b in self.body)}."
+
+
+@dataclass(frozen=True)
+class Query:
+    """``query atom.``"""
+
+    atom: Atom
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class Include:
+    """``include "path"``, resolved relative to the including file."""
+
+    path: str
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class CellPercept:
+    """``percept cell(dx, dy)``: a sensor looking at one cell."""
+
+    dx: int
+    dy: int
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class PositionPercept:
+    """``percept position``: the agent's (x, y) cell (problem space)."""
+
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class SensorList:
+    """``percept S1, S2, ...``: an agent's sensors, in state-tuple order."""
+
+    names: tuple[str, ...]
+    positions: tuple[Position | None, ...] = field(
+        default=(), compare=False, repr=False
+    )
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+
+Percept = CellPercept | PositionPercept | SensorList
+
+
+@dataclass(frozen=True)
+class ActionField:
+    """``action move(dx, dy)``: the sign names an action and its move."""
+
+    kind: str
+    dx: int
+    dy: int
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class SignDecl:
+    """``sign NAME [: PARENT] { fields }``.
+
+    A field may appear more than once in the text; the loader reports that, so
+    the tree keeps every occurrence.
+    """
+
+    name: str
+    parent: str | None
+    labels: tuple[Text, ...] = ()
+    percepts: tuple[Percept, ...] = ()
+    meanings: tuple[tuple[Clause, ...], ...] = ()
+    actions: tuple[ActionField, ...] = ()
+    position: Position | None = field(default=None, compare=False, repr=False)
+    label_positions: tuple[Position | None, ...] = field(
+        default=(), compare=False, repr=False
+    )
+    parent_position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class Call:
+    """A setting value written ``fn(arg, ...)``, e.g. ``uniform(0, 1)``."""
+
+    function: str
+    args: tuple[SettingValue, ...]
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return f"{self.function}({', '.join(str(a) for a in self.args)})"
+
+
+@dataclass(frozen=True)
+class Word:
+    """A hyphenated setting word such as ``per-run``."""
+
+    text: str
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return self.text
+
+
+SettingValue = Const | Call | Word
+
+
+@dataclass(frozen=True)
+class Setting:
+    """``key value value ...`` inside a block."""
+
+    key: str
+    values: tuple[SettingValue, ...]
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return " ".join([self.key, *(str(v) for v in self.values)])
+
+
+@dataclass(frozen=True)
+class Block:
+    """``world|learner|experiment NAME { settings }``."""
+
+    kind: str
+    name: str
+    settings: tuple[Setting, ...]
+    position: Position | None = field(default=None, compare=False, repr=False)
+    name_position: Position | None = field(default=None, compare=False, repr=False)
+
+
+Statement = SignDecl | Clause | Query | Block | Include
+
+
+@dataclass(frozen=True)
+class Program:
+    """The statements of one file, in order (includes not yet resolved)."""
+
+    file: str
+    statements: tuple[Statement, ...]

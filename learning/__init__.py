@@ -1,0 +1,1 @@
+"""Learners, transfer, experiments, metrics, plots."""

@@ -1,0 +1,7 @@
+"""``python -m semiotics``."""
+
+import sys
+
+from semiotics.cli import main
+
+sys.exit(main())

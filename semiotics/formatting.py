@@ -1,0 +1,114 @@
+"""Write a model back as ``.sign`` text (``semiotics format``).
+
+The output parses to an equal model. Comments are not kept.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from semiotics.specs import ExperimentSpec, LearnerSpec, Sign, WorldSpec
+
+if TYPE_CHECKING:
+    from semiotics.model import Model
+
+__all__ = ["format_model", "format_sign"]
+
+
+def format_sign(sign: Sign) -> str:
+    """One sign block.
+
+    Examples
+    --------
+    >>> print(format_sign(Sign("S2", "sensor", cell=(0, -1))))
+    sign S2 { percept cell(0, -1) }
+    """
+    head = f"sign {sign.name}" + (f" : {sign.parent}" if sign.parent else "")
+    parts: list[str] = []
+    if sign.label is not None:
+        parts.append(f"name {sign.label}")
+    if sign.cell is not None:
+        parts.append(f"percept cell({sign.cell[0]}, {sign.cell[1]})")
+    elif sign.coordinates:
+        parts.append("percept position")
+    elif sign.sensors:
+        parts.append("percept " + ", ".join(sign.sensors))
+    if sign.move is not None:
+        parts.append(f"action move({sign.move[0]}, {sign.move[1]})")
+    if not sign.meaning:
+        return f"{head} {{ {' '.join(parts)} }}" if parts else f"{head} {{ }}"
+    lines = [f"{head} {{"] + [f"    {p}" for p in parts] + ["    meaning {"]
+    lines += [f"        {rule}" for rule in sign.meaning]
+    lines += ["    }", "}"]
+    return "\n".join(lines)
+
+
+def _world(world: WorldSpec) -> list[str]:
+    return [
+        f"size {world.width} x {world.height}",
+        f"border {world.border}",
+        f"food {world.food}",
+        f"obstacles {world.obstacles}",
+    ]
+
+
+def _learner(learner: LearnerSpec) -> list[str]:
+    return [
+        f"policy {learner.policy}",
+        f"epsilon {learner.epsilon!r}",
+        f"alpha {learner.alpha!r}",
+        f"gamma {learner.gamma!r}",
+        f"temperature {learner.temperature!r}",
+        f"init {learner.init}",
+        f"update {learner.update}",
+    ]
+
+
+def _experiment(exp: ExperimentSpec) -> list[str]:
+    lines = [f"world {exp.world}", f"source {exp.source}", f"target {exp.target}"]
+    lines += [f"compare {arm}" for arm in exp.compare]
+    sources = f"aggregate {exp.aggregate}" if exp.sources == "aggregate" else exp.sources
+    lines += [
+        f"transfer {exp.transfer}",
+        f"steps {exp.steps}",
+        f"runs {exp.runs}",
+        f"episode {exp.episode}",
+        f"seed {exp.seed}",
+        f"sources {sources}",
+    ]
+    return lines
+
+
+def _block(kind: str, name: str, settings: list[str]) -> str:
+    return "\n".join([f"{kind} {name} {{"] + [f"    {s}" for s in settings] + ["}"])
+
+
+def format_model(model: Model) -> str:
+    """The whole model as text, every setting written out.
+
+    Examples
+    --------
+    >>> from semiotics import load
+    >>> model = load('p(a). q(?x) :- p(?x), not r(?x).')
+    >>> print(format_model(model), end="")
+    p(a).
+    q(?x) :- p(?x), not r(?x).
+    >>> load(format_model(model)) == model
+    True
+    """
+    chunks: list[str] = []
+    if model.signs:
+        chunks.append("\n".join(format_sign(s) for s in model.signs))
+    if model.clauses:
+        chunks.append("\n".join(str(c) for c in model.clauses))
+    if model.queries:
+        chunks.append("\n".join(f"query {q.atom}." for q in model.queries))
+    for world in model.worlds:
+        chunks.append(_block("world", world.name, _world(world)))
+    for learner in model.learners:
+        chunks.append(_block("learner", learner.name, _learner(learner)))
+    for exp in model.experiments:
+        chunks.append(_block("experiment", exp.name, _experiment(exp)))
+    return "\n\n".join(chunks) + "\n"
+
+

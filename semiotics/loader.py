@@ -1,0 +1,417 @@
+"""From text to a validated :class:`~semiotics.model.Model`.
+
+Resolves includes, builds the signs and blocks, produces the facts each sign
+stands for, and checks every reference, reporting all problems at once.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+from grammar.errors import (
+    ConfigurationError,
+    ErrorGroup,
+    LogicError,
+    SemioticsError,
+    SignReferenceError,
+)
+from grammar.parser import parse
+from grammar.syntax import (
+    Block,
+    CellPercept,
+    Clause,
+    Const,
+    Include,
+    Position,
+    PositionPercept,
+    Query,
+    SensorList,
+    SignDecl,
+    Statement,
+)
+from semiotics.settings import (
+    did_you_mean,
+    experiment_from_block,
+    learner_from_block,
+    world_from_block,
+)
+from semiotics.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
+
+__all__ = ["read_statements", "build_model_parts", "sign_facts", "raise_collected"]
+
+
+def _where(pos: Position | None) -> str:
+    return str(pos) if pos is not None else "an earlier statement"
+
+
+def read_statements(
+    text: str, file: str, base: Path | None = None, stack: tuple[Path, ...] = ()
+) -> tuple[list[Statement], list[str]]:
+    """Parse ``text`` and splice in every included file, in order.
+
+    ``stack`` holds the files being read (the outermost first), to find cycles.
+    Returns the statements and the files read (the first one included).
+
+    Raises
+    ------
+    SignSyntaxError
+        For the first syntax error of any file.
+    SignReferenceError
+        For a missing include file or an include cycle.
+    """
+    program = parse(text, file)
+    statements: list[Statement] = []
+    files = [file]
+    here = base if base is not None else Path.cwd()
+    for statement in program.statements:
+        if not isinstance(statement, Include):
+            statements.append(statement)
+            continue
+        target = (here / statement.path).resolve()
+        if target in stack:
+            chain = " -> ".join(p.name for p in (*stack, target))
+            raise SignReferenceError(
+                f"include cycle: {chain}", statement.position, "remove one of these includes"
+            )
+        if not target.is_file():
+            raise SignReferenceError(
+                f"cannot include '{statement.path}': no such file ({target})",
+                statement.position,
+            )
+        try:
+            included_text = target.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise SignReferenceError(
+                f"cannot read '{statement.path}': {err}", statement.position
+            ) from None
+        shown = os.path.relpath(target) if not os.path.isabs(statement.path) else str(target)
+        sub, sub_files = read_statements(
+            included_text, shown, target.parent, (*stack, target)
+        )
+        statements.extend(sub)
+        files.extend(sub_files)
+    return statements, files
+
+
+def _sign_from_decl(decl: SignDecl, errors: list[SemioticsError]) -> Sign:
+    label = decl.labels[0] if decl.labels else None
+    if len(decl.labels) > 1:
+        errors.append(
+            ConfigurationError(
+                f"sign '{decl.name}' has two names",
+                decl.label_positions[1] if len(decl.label_positions) > 1 else decl.position,
+            )
+        )
+    cells = [p for p in decl.percepts if isinstance(p, CellPercept)]
+    lists = [p for p in decl.percepts if isinstance(p, SensorList)]
+    coordinates = [p for p in decl.percepts if isinstance(p, PositionPercept)]
+    meaning = tuple(clause for block in decl.meanings for clause in block)
+    kind = "object"
+    cell = None
+    sensors: tuple[str, ...] = ()
+    sensor_positions: tuple[Position | None, ...] = ()
+    move = None
+    if cells:
+        kind = "sensor"
+        cell = (cells[0].dx, cells[0].dy)
+        if len(cells) > 1:
+            errors.append(
+                ConfigurationError(f"sensor '{decl.name}' has two cells", cells[1].position)
+            )
+        if lists or coordinates:
+            other = (lists or coordinates)[0]
+            errors.append(
+                ConfigurationError(
+                    f"sign '{decl.name}' mixes a cell percept with an agent's percept",
+                    other.position,
+                    "a sensor sees one cell; an agent lists sensors or 'position'",
+                )
+            )
+    elif lists or coordinates:
+        kind = "agent"
+        if lists and coordinates:
+            errors.append(
+                ConfigurationError(
+                    f"agent '{decl.name}' mixes sensors and 'position' in its percept",
+                    (coordinates[0] if lists[0] is decl.percepts[0] else lists[0]).position,
+                    "a problem-space agent has 'percept position' alone",
+                )
+            )
+        if len(lists) > 1:
+            errors.append(
+                ConfigurationError(
+                    f"agent '{decl.name}' has two percept lists; write one, in state-tuple order",
+                    lists[1].position,
+                )
+            )
+        if lists:
+            sensors = lists[0].names
+            sensor_positions = lists[0].positions
+            seen: dict[str, int] = {}
+            for i, name in enumerate(sensors):
+                if name in seen:
+                    where = lists[0].positions[i] if i < len(lists[0].positions) else lists[0].position
+                    errors.append(
+                        ConfigurationError(
+                            f"sensor '{name}' appears twice in the percept of '{decl.name}'",
+                            where,
+                        )
+                    )
+                seen[name] = i
+    if decl.actions:
+        if kind != "object" or len(decl.actions) > 1:
+            errors.append(
+                ConfigurationError(
+                    f"sign '{decl.name}': an action sign has one action and no percept",
+                    decl.actions[-1].position,
+                )
+            )
+        action = decl.actions[0]
+        if action.kind != "move":
+            errors.append(
+                ConfigurationError(
+                    f"unknown action kind '{action.kind}'",
+                    action.position,
+                    did_you_mean(action.kind, ["move"]) or "the action kind is 'move'",
+                )
+            )
+        kind = "action"
+        move = (action.dx, action.dy)
+    return Sign(
+        decl.name,
+        kind,
+        label,
+        decl.parent,
+        cell,
+        sensors,
+        bool(coordinates) and not lists,
+        meaning,
+        move,
+        decl.position,
+        sensor_positions,
+    )
+
+
+def sign_facts(signs: Iterable[Sign]) -> list[Fact]:
+    """The facts each sign stands for (documented in the README).
+
+    Examples
+    --------
+    >>> from semiotics.specs import Sign
+    >>> [str(f) for f in sign_facts([Sign("S1", "sensor", cell=(0, 0))])]
+    ['sign(S1)', 'sensor(S1)', 'cell(S1, 0, 0)']
+    """
+    facts: list[Fact] = []
+    for sign in signs:
+        pos = sign.position
+        facts.append(Fact("sign", (sign.name,), pos))
+        if sign.label is not None:
+            facts.append(Fact("name", (sign.name, sign.label), pos))
+        if sign.kind == "object":
+            facts.append(Fact("object_sign", (sign.name,), pos))
+        elif sign.kind == "sensor" and sign.cell is not None:
+            facts.append(Fact("sensor", (sign.name,), pos))
+            facts.append(Fact("cell", (sign.name, sign.cell[0], sign.cell[1]), pos))
+        elif sign.kind == "agent":
+            facts.append(Fact("agent_sign", (sign.name,), pos))
+            if sign.coordinates:
+                facts.append(Fact("coordinates", (sign.name,), pos))
+            for i, sensor in enumerate(sign.sensors):
+                facts.append(Fact("percept", (sign.name, sensor), pos))
+                facts.append(Fact("slot", (sign.name, sensor, i), pos))
+        elif sign.kind == "action" and sign.move is not None:
+            facts.append(Fact("action_sign", (sign.name,), pos))
+            facts.append(Fact("move", (sign.name, sign.move[0], sign.move[1]), pos))
+        if sign.parent is not None:
+            facts.append(Fact("is_a", (sign.name, sign.parent), pos))
+    return facts
+
+
+def _check_signs(signs: dict[str, Sign], errors: list[SemioticsError]) -> None:
+    for sign in signs.values():
+        if sign.kind != "agent":
+            continue
+        for name in sign.sensors:
+            other = signs.get(name)
+            if other is None:
+                errors.append(
+                    SignReferenceError(
+                        f"unknown sign '{name}' in the percept of '{sign.name}'",
+                        sign.sensor_position(name),
+                        did_you_mean(name, [s.name for s in signs.values() if s.kind == "sensor"]),
+                    )
+                )
+            elif other.kind != "sensor":
+                errors.append(
+                    SignReferenceError(
+                        f"'{name}' in the percept of '{sign.name}' is not a sensor (it is an {other.kind} sign)",
+                        sign.sensor_position(name),
+                        "a sensor is a sign with 'percept cell(DX, DY)'",
+                    )
+                )
+
+
+def _check_world(world: WorldSpec, signs: dict[str, Sign], errors: list[SemioticsError]) -> None:
+    border = signs.get(world.border)
+    objects = [s.name for s in signs.values() if s.kind == "object"]
+    if border is None:
+        errors.append(
+            SignReferenceError(
+                f"world '{world.name}': the border sign '{world.border}' is not declared",
+                world.position,
+                did_you_mean(world.border, objects)
+                or f"declare it (sign {world.border} {{ name \"#\" }}) or set 'border' to an object sign",
+            )
+        )
+    elif border.kind != "object":
+        errors.append(
+            SignReferenceError(
+                f"world '{world.name}': the border '{world.border}' is not an object sign (it is an {border.kind} sign)",
+                world.position,
+            )
+        )
+    cells = world.width * world.height
+    if world.obstacles >= cells:
+        errors.append(
+            ConfigurationError(
+                f"world '{world.name}' has {cells} cells, too few for {world.obstacles} obstacles and the agent",
+                world.position,
+            )
+        )
+    elif world.food > cells - world.obstacles - 1:
+        errors.append(
+            ConfigurationError(
+                f"world '{world.name}' is too small for its food: {world.food} items, "
+                f"but only {cells - world.obstacles - 1} cells are free besides the agent's",
+                world.position,
+                "make the world larger or the food fewer",
+            )
+        )
+
+
+def _check_experiment(
+    spec: ExperimentSpec,
+    signs: dict[str, Sign],
+    worlds: dict[str, WorldSpec],
+    learners: dict[str, LearnerSpec],
+    errors: list[SemioticsError],
+) -> None:
+    if spec.world not in worlds:
+        errors.append(
+            SignReferenceError(
+                f"experiment '{spec.name}' names unknown world '{spec.world}'",
+                spec.position,
+                did_you_mean(spec.world, worlds),
+            )
+        )
+    agents = [s.name for s in signs.values() if s.kind == "agent"]
+    for arm in (spec.source, spec.target, *spec.compare):
+        sign = signs.get(arm.agent)
+        if sign is None or sign.kind != "agent":
+            errors.append(
+                SignReferenceError(
+                    f"experiment '{spec.name}' names unknown agent '{arm.agent}'"
+                    if sign is None
+                    else f"experiment '{spec.name}': '{arm.agent}' is not an agent (it is an {sign.kind} sign)",
+                    arm.position,
+                    did_you_mean(arm.agent, agents),
+                )
+            )
+        if arm.learner not in learners:
+            errors.append(
+                SignReferenceError(
+                    f"experiment '{spec.name}' names unknown learner '{arm.learner}'",
+                    arm.position,
+                    did_you_mean(arm.learner, learners),
+                )
+            )
+
+
+def _check_clause(clause: Clause, errors: list[SemioticsError]) -> None:
+    if clause.is_fact:
+        names = clause.head.variables()
+        if names:
+            errors.append(
+                LogicError(
+                    f"a fact cannot have variables: '?{names[0]}' in {clause.head}",
+                    clause.head.position,
+                    "write a constant, or give the clause a body that binds it",
+                )
+            )
+
+
+def raise_collected(errors: list[SemioticsError]) -> None:
+    """Raise the one error, or an :class:`ErrorGroup` of several."""
+    if len(errors) == 1:
+        raise errors[0]
+    if errors:
+        raise ErrorGroup(errors)
+
+
+def build_model_parts(statements: list[Statement]) -> dict[str, object]:
+    """Build and validate everything a model holds; raise every problem found."""
+    errors: list[SemioticsError] = []
+    signs: dict[str, Sign] = {}
+    clauses: list[Clause] = []
+    queries: list[Query] = []
+    worlds: dict[str, WorldSpec] = {}
+    learners: dict[str, LearnerSpec] = {}
+    experiments: dict[str, ExperimentSpec] = {}
+    first_block: dict[tuple[str, str], Position | None] = {}
+    for statement in statements:
+        if isinstance(statement, SignDecl):
+            if statement.name in signs:
+                errors.append(
+                    SignReferenceError(
+                        f"sign '{statement.name}' is defined twice (first at {_where(signs[statement.name].position)})",
+                        statement.position,
+                    )
+                )
+                continue
+            signs[statement.name] = _sign_from_decl(statement, errors)
+        elif isinstance(statement, Clause):
+            _check_clause(statement, errors)
+            clauses.append(statement)
+        elif isinstance(statement, Query):
+            queries.append(statement)
+        elif isinstance(statement, Block):
+            key = (statement.kind, statement.name)
+            if key in first_block:
+                errors.append(
+                    SignReferenceError(
+                        f"{statement.kind} '{statement.name}' is defined twice (first at {_where(first_block[key])})",
+                        statement.name_position or statement.position,
+                    )
+                )
+                continue
+            first_block[key] = statement.position
+            if statement.kind == "world":
+                worlds[statement.name] = world_from_block(statement, errors)
+            elif statement.kind == "learner":
+                learners[statement.name] = learner_from_block(statement, errors)
+            else:
+                spec = experiment_from_block(statement, errors)
+                if spec is not None:
+                    experiments[statement.name] = spec
+    _check_signs(signs, errors)
+    for world in worlds.values():
+        _check_world(world, signs, errors)
+    for experiment in experiments.values():
+        _check_experiment(experiment, signs, worlds, learners, errors)
+    raise_collected(errors)
+    facts = sign_facts(signs.values())
+    for clause in clauses:
+        if clause.is_fact:
+            args = tuple(arg.value for arg in clause.head.args if isinstance(arg, Const))
+            facts.append(Fact(clause.head.predicate, args, clause.head.position))
+    return {
+        "signs": tuple(signs.values()),
+        "clauses": tuple(clauses),
+        "queries": tuple(queries),
+        "worlds": tuple(worlds.values()),
+        "learners": tuple(learners.values()),
+        "experiments": tuple(experiments.values()),
+        "facts": tuple(facts),
+    }

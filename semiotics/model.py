@@ -1,0 +1,196 @@
+"""The model of a ``.sign`` file: its signs, facts, rules, queries and blocks."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import networkx as nx
+
+from grammar.errors import SemioticsError, SignReferenceError
+from grammar.syntax import Clause, Query
+from semiotics.loader import build_model_parts, read_statements
+from semiotics.settings import did_you_mean
+from semiotics.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
+
+if TYPE_CHECKING:
+    from semiotics.mapping import Mapping
+
+__all__ = ["Model", "load"]
+
+
+@dataclass(frozen=True)
+class Model:
+    """Everything a ``.sign`` file (and its includes) says, validated.
+
+    Build one with :func:`load`. Two models are equal when they say the same
+    thing, wherever it was written.
+
+    Attributes
+    ----------
+    signs
+        Every sign, in declaration order.
+    clauses
+        The file's own facts and rules, in order (sign blocks excluded).
+    queries, worlds, learners, experiments
+        The statements and blocks of the file, in order.
+    facts
+        Every extensional fact: those the signs stand for, then the file's.
+    files
+        The files read, the main one first.
+    """
+
+    signs: tuple[Sign, ...]
+    clauses: tuple[Clause, ...]
+    queries: tuple[Query, ...]
+    worlds: tuple[WorldSpec, ...]
+    learners: tuple[LearnerSpec, ...]
+    experiments: tuple[ExperimentSpec, ...]
+    facts: tuple[Fact, ...] = field(compare=False, repr=False)
+    files: tuple[str, ...] = field(default=(), compare=False)
+
+    # ---- look-ups -------------------------------------------------------
+    @cached_property
+    def _signs_by_name(self) -> dict[str, Sign]:
+        return {s.name: s for s in self.signs}
+
+    @property
+    def rules(self) -> tuple[Clause, ...]:
+        """The file's rules (clauses with a body)."""
+        return tuple(c for c in self.clauses if not c.is_fact)
+
+    def sign(self, name: str) -> Sign:
+        """The sign called ``name``.
+
+        Raises
+        ------
+        SignReferenceError
+            When there is none (the closest name is suggested).
+        """
+        try:
+            return self._signs_by_name[name]
+        except KeyError:
+            raise SignReferenceError(
+                f"unknown sign '{name}'", None, did_you_mean(name, self._signs_by_name)
+            ) from None
+
+    def signs_of_kind(self, kind: str) -> tuple[Sign, ...]:
+        """The signs of one kind (object, sensor, agent, action), in order."""
+        return tuple(s for s in self.signs if s.kind == kind)
+
+    def agent(self, name: str) -> Sign:
+        """The agent sign called ``name`` (an error for any other kind)."""
+        sign = self.sign(name)
+        if sign.kind != "agent":
+            agents = [s.name for s in self.signs_of_kind("agent")]
+            raise SignReferenceError(
+                f"'{name}' is not an agent (it is an {sign.kind} sign)",
+                None,
+                "agents: " + ", ".join(agents) if agents else None,
+            )
+        return sign
+
+    def _named(self, items: tuple[Any, ...], name: str, what: str) -> Any:
+        for item in items:
+            if item.name == name:
+                return item
+        names = [i.name for i in items]
+        raise SignReferenceError(
+            f"unknown {what} '{name}'",
+            None,
+            did_you_mean(name, names) or (f"{what}s: " + ", ".join(names) if names else f"the file has no {what}"),
+        )
+
+    def world(self, name: str) -> WorldSpec:
+        """The world block called ``name``."""
+        return self._named(self.worlds, name, "world")  # type: ignore[no-any-return]
+
+    def learner(self, name: str) -> LearnerSpec:
+        """The learner block called ``name``."""
+        return self._named(self.learners, name, "learner")  # type: ignore[no-any-return]
+
+    def experiment(self, name: str) -> ExperimentSpec:
+        """The experiment block called ``name``."""
+        return self._named(self.experiments, name, "experiment")  # type: ignore[no-any-return]
+
+    # ---- derived views ------------------------------------------------------
+    @cached_property
+    def network(self) -> nx.MultiDiGraph:
+        """The semantic network (see :func:`semiotics.network.build_network`)."""
+        from semiotics.network import build_network
+
+        return build_network(self)
+
+    def summary(self) -> dict[str, int]:
+        """Counts of what the file holds, as ``semiotics check`` prints them."""
+        return {
+            "signs": len(self.signs),
+            "sensors": len(self.signs_of_kind("sensor")),
+            "agents": len(self.signs_of_kind("agent")),
+            "facts": len(self.facts),
+            "rules": len(self.rules),
+            "queries": len(self.queries),
+            "worlds": len(self.worlds),
+            "learners": len(self.learners),
+            "experiments": len(self.experiments),
+        }
+
+    def mapping(self, source: str, target: str, **options: Any) -> Mapping:
+        """The correspondence between two agents' states (see :mod:`semiotics.mapping`)."""
+        from semiotics.mapping import build_mapping
+
+        return build_mapping(self, source, target, **options)
+
+
+def _looks_like_path(value: str) -> bool:
+    return "\n" not in value and value.strip().endswith(".sign") and "{" not in value
+
+
+def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Model:
+    """Parse, resolve includes, validate and build a model.
+
+    Parameters
+    ----------
+    path_or_text
+        A path (``os.PathLike``, or a one-line string ending in ``.sign``) or
+        the text itself. Includes in a text resolve from the working directory.
+    name
+        The file name used in messages for a text (default ``<string>``).
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    SemioticsError
+        A subclass for each kind of problem; :class:`~semiotics.errors.ErrorGroup`
+        when several were found.
+
+    Examples
+    --------
+    >>> model = load('sign S1 { percept cell(0, 0) }  sign b { percept S1 }')
+    >>> [s.kind for s in model.signs]
+    ['sensor', 'agent']
+    >>> [str(f) for f in model.facts if f.predicate == "slot"]
+    ['slot(b, S1, 0)']
+    """
+    if isinstance(path_or_text, os.PathLike) or _looks_like_path(str(path_or_text)):
+        path = Path(path_or_text)
+        shown = os.fspath(path_or_text)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise SignReferenceError(f"{shown}: no such file") from None
+        except (OSError, UnicodeDecodeError) as err:
+            raise SemioticsError(f"{shown}: cannot read: {err}") from None
+        statements, files = read_statements(
+            text, shown, path.resolve().parent, (path.resolve(),)
+        )
+    else:
+        statements, files = read_statements(str(path_or_text), name or "<string>")
+    parts = build_model_parts(statements)
+    return Model(files=tuple(files), **parts)  # type: ignore[arg-type]

@@ -1,0 +1,185 @@
+"""Frozen specifications built from a ``.sign`` file: signs and blocks.
+
+These are the objects passed between layers. Positions never take part in
+equality, so a model and its pretty-printed text compare equal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from grammar.syntax import Clause, Position, Text, Value
+
+__all__ = [
+    "Sign",
+    "Fact",
+    "InitSpec",
+    "WorldSpec",
+    "LearnerSpec",
+    "ArmSpec",
+    "ExperimentSpec",
+    "SIGN_KINDS",
+]
+
+#: Kinds of sign, decided by the sign's fields.
+SIGN_KINDS = ("object", "sensor", "agent", "action")
+
+
+@dataclass(frozen=True)
+class Sign:
+    """A sign ``S = <n, p, m, a>`` as far as the file describes it.
+
+    Attributes
+    ----------
+    name
+        The identifier the file uses (``S1``, ``typeA``, ``food``).
+    kind
+        ``object`` (no percept), ``sensor`` (percept is one cell), ``agent``
+        (percept is a list of sensors or ``position``) or ``action``.
+    label
+        The sign's name in the paper (``"@"``, ``"F"``), when given.
+    parent
+        ``sign NAME : PARENT`` gives ``is_a(NAME, PARENT)``.
+    cell
+        A sensor's cell (dx, dy) relative to the agent; y grows downwards.
+    sensors
+        An agent's sensors, in state-tuple order.
+    coordinates
+        True for a problem-space agent (``percept position``).
+    meaning
+        The rules of the sign's meaning, as written.
+    move
+        An action sign's move (dx, dy).
+    """
+
+    name: str
+    kind: str
+    label: Text | None = None
+    parent: str | None = None
+    cell: tuple[int, int] | None = None
+    sensors: tuple[str, ...] = ()
+    coordinates: bool = False
+    meaning: tuple[Clause, ...] = ()
+    move: tuple[int, int] | None = None
+    position: Position | None = field(default=None, compare=False, repr=False)
+    sensor_positions: tuple[Position | None, ...] = field(
+        default=(), compare=False, repr=False
+    )
+
+    def sensor_position(self, sensor: str) -> Position | None:
+        """Where ``sensor`` is written in this agent's percept."""
+        for name, pos in zip(self.sensors, self.sensor_positions, strict=False):
+            if name == sensor:
+                return pos
+        return self.position
+
+
+@dataclass(frozen=True)
+class Fact:
+    """A ground fact ``predicate(args)`` with the place that produced it."""
+
+    predicate: str
+    args: tuple[Value, ...]
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        from grammar.syntax import format_value
+
+        if not self.args:
+            return self.predicate
+        return f"{self.predicate}({', '.join(format_value(a) for a in self.args)})"
+
+
+@dataclass(frozen=True)
+class InitSpec:
+    """How a Q-table starts: ``uniform(low, high)``, ``zeros`` or ``constant(v)``."""
+
+    kind: str = "uniform"
+    low: float = 0.0
+    high: float = 1.0
+
+    def __str__(self) -> str:
+        if self.kind == "uniform":
+            return f"uniform({self.low!r}, {self.high!r})"
+        if self.kind == "constant":
+            return f"constant({self.low!r})"
+        return "zeros"
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    """A foraging world (``world NAME { ... }``).
+
+    ``width`` x ``height`` free cells, surrounded by a one-cell ``border`` of
+    obstacle signs; ``food`` items, at most one per cell; ``obstacles`` random
+    interior obstacle cells (default none).
+    """
+
+    name: str
+    width: int = 15
+    height: int = 15
+    border: str = "obstacle"
+    food: int = 100
+    obstacles: int = 0
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """A tabular learner (``learner NAME { ... }``), defaults from the paper.
+
+    ``policy`` is ``argmax`` (epsilon-greedy, ties broken at random) or
+    ``softmax`` (Boltzmann with ``temperature``; ``epsilon`` defaults to 0
+    there). ``update`` is ``qlearning`` (max backup) or ``sarsa``.
+    """
+
+    name: str
+    policy: str = "argmax"
+    epsilon: float = 0.05
+    alpha: float = 0.1
+    gamma: float = 0.9
+    temperature: float = 1.0
+    init: InitSpec = InitSpec()
+    update: str = "qlearning"
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """``AGENT with LEARNER [from "table.npz"]``: one learning agent of an experiment."""
+
+    agent: str
+    learner: str
+    table: str | None = None
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        text = f"{self.agent} with {self.learner}"
+        if self.table is not None:
+            text += f" from {Text(self.table)}"
+        return text
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """A transfer experiment (``experiment NAME { ... }``).
+
+    The source learns ``steps``, its table is transferred with ``transfer``,
+    the target learns ``steps`` in a fresh world, and a baseline (the target
+    agent without transfer) learns ``steps``; averaged over ``runs``, food
+    counted per ``episode`` steps.
+    """
+
+    name: str
+    world: str
+    source: ArmSpec
+    target: ArmSpec
+    transfer: str = "average"
+    steps: int = 100_000
+    runs: int = 10
+    episode: int = 1000
+    seed: int = 0
+    sources: str = "per-run"
+    aggregate: int = 1
+    compare: tuple[ArmSpec, ...] = ()
+    position: Position | None = field(default=None, compare=False, repr=False)

@@ -1,0 +1,98 @@
+"""semiotics.cli: commands, exit codes and error reports."""
+
+import os
+import subprocess
+import sys
+
+import networkx as nx
+import pytest
+
+from semiotics.cli import main
+from tests.conftest import PAPER, ROOT
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_check_prints_a_summary_per_file(capsys):
+    code, out, err = run(capsys, "check", str(PAPER))
+    assert code == 0 and err == ""
+    assert out == (f"{PAPER}: ok: 16 signs, 9 sensors, 3 agents, 76 facts, 1 rules, 1 queries, "
+                   "1 worlds, 1 learners, 1 experiments\n").replace("1 learners", "2 learners")
+
+
+def test_check_reports_every_error_and_exits_1(capsys, tmp_path):
+    bad = tmp_path / "bad.sign"
+    bad.write_text("learner g { alpha 2; gamma 3 }\n")
+    code, out, err = run(capsys, "check", str(PAPER), str(bad))
+    assert code == 1
+    assert out.startswith(f"{PAPER}: ok")
+    lines = err.splitlines()
+    assert lines[0] == f"{bad}:1:19: error: 'alpha' must be in [0, 1], not 2"
+    assert lines[1] == "    learner g { alpha 2; gamma 3 }"
+    assert lines[2] == "                      ^"
+    assert lines[3] == f"{bad}:1:28: error: 'gamma' must be in [0, 1], not 3"
+
+
+@pytest.mark.parametrize("fmt", ["graphml", "gexf", "json", "dot", "png"])
+def test_graph_writes_each_format(capsys, tmp_path, fmt):
+    out_file = tmp_path / f"net.{fmt}"
+    code, _, err = run(capsys, "graph", str(PAPER), "-o", str(out_file))
+    assert code == 0, err
+    data = out_file.read_bytes()
+    if fmt == "png":
+        assert data.startswith(b"\x89PNG")
+    elif fmt == "graphml":
+        assert nx.read_graphml(out_file).number_of_nodes() == 25
+    elif fmt == "gexf":
+        assert nx.read_gexf(out_file).number_of_nodes() == 25
+    else:
+        assert len(data) > 100
+
+
+def test_signs_lists_a_table(capsys):
+    code, out, _ = run(capsys, "signs", str(PAPER))
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[0].split() == ["sign", "kind", "name", "percept", "is_a"]
+    assert lines[2].split() == ["agent", "object", '"@"']
+    assert "S1, S2, S3, S4, S5" in out
+
+
+def test_format_output_loads_to_the_same_model(capsys, tmp_path, paper_model):
+    from semiotics import load
+
+    target = tmp_path / "formatted.sign"
+    code, _, _ = run(capsys, "format", str(PAPER), "-o", str(target))
+    assert code == 0
+    assert load(target) == paper_model
+
+
+def test_bad_usage_exits_2(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["graph"])
+    assert info.value.code == 2
+
+
+def test_failed_write_leaves_no_file(capsys, tmp_path):
+    target = tmp_path / "missing_dir_is_created" / "net.graphml"
+    code, _, _ = run(capsys, "graph", str(PAPER), "-o", str(target))
+    assert code == 0 and target.exists()
+    blocked = tmp_path / "file"
+    blocked.write_text("x")
+    code, _, err = run(capsys, "graph", str(PAPER), "-o", str(blocked / "net.graphml"))
+    assert code == 1 and "cannot write" in err and "Traceback" not in err
+
+
+def test_module_entry_point_reports_errors_without_traceback(tmp_path):
+    bad = tmp_path / "bad.sign"
+    bad.write_text("sign {\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run([sys.executable, "-m", "semiotics", "check", str(bad)],
+                          capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert proc.returncode == 1
+    assert proc.stderr.startswith(f"{bad}:1:6: error: unexpected '{{'")
+    assert "Traceback" not in proc.stderr

@@ -1,0 +1,123 @@
+"""grammar.parser: the language's syntax, positions and syntax errors."""
+
+import pytest
+
+from grammar import SignSyntaxError, parse
+from grammar import syntax as ast
+from tests.conftest import PAPER
+
+
+def test_paper_sample_parses_into_statements_of_each_kind():
+    program = parse(PAPER.read_text(), "paper.sign")
+    kinds = [type(s).__name__ for s in program.statements]
+    assert kinds.count("SignDecl") == 16
+    assert kinds.count("Clause") == 3
+    assert kinds.count("Query") == 1
+    assert kinds.count("Block") == 4
+
+
+def test_positions_are_one_based_and_point_at_the_statement():
+    program = parse("\n  p(a).\nsign s { percept cell(1, -1) }", "x.sign")
+    fact, sign = program.statements
+    assert (fact.position.file, fact.position.line, fact.position.column) == ("x.sign", 2, 3)
+    assert sign.position.line == 3 and sign.position.column == 1
+    assert sign.percepts[0] == ast.CellPercept(1, -1)
+
+
+def test_keywords_stay_usable_as_predicate_names_in_rules():
+    program = parse("near(?s) :- cell(?s, ?dx, ?dy), ?dx <= 1.  position(a).")
+    rule, fact = program.statements
+    assert rule.body[0].predicate == "cell"
+    assert fact.head.predicate == "position"
+
+
+def test_constants_keep_identifiers_strings_and_numbers_apart():
+    (clause,) = parse('p(food, "food", 3, -2.5, 1e3).').statements
+    values = [a.value for a in clause.head.args]
+    assert values == ["food", ast.Text("food"), 3, -2.5, 1000.0]
+    assert values[0] != values[1]
+
+
+def test_string_escapes_are_decoded():
+    (clause,) = parse(r'p("a\"b\\c\nd").').statements
+    assert clause.head.args[0].value == ast.Text('a"b\\c\nd')
+
+
+def test_rule_body_holds_atoms_negations_and_comparisons():
+    (rule,) = parse("r(?x) :- p(?x), not q(?x), ?x != 3.").statements
+    assert [type(b).__name__ for b in rule.body] == ["Atom", "Negation", "Comparison"]
+    assert str(rule) == "r(?x) :- p(?x), not q(?x), ?x != 3."
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "learner g { alpha 0.1; gamma 0.9 }",
+        "learner g {\n alpha 0.1\n gamma 0.9\n}",
+        "learner g {\n\n alpha 0.1 ;\n\n gamma 0.9 ;\n}",
+        "learner g { alpha 0.1\n gamma 0.9; }",
+    ],
+)
+def test_settings_are_separated_by_newlines_or_semicolons(text):
+    (block,) = parse(text).statements
+    assert [s.key for s in block.settings] == ["alpha", "gamma"]
+
+
+def test_newlines_inside_parentheses_do_not_split_a_setting():
+    (block,) = parse("learner g { init uniform(0,\n 1) }").statements
+    assert str(block.settings[0]) == "init uniform(0, 1)"
+
+
+def test_hyphenated_words_and_calls_in_settings():
+    (block,) = parse("experiment e { sources per-run; init uniform(0, 1) }").statements
+    assert block.settings[0].values == (ast.Word("per-run"),)
+    assert block.settings[1].values == (ast.Call("uniform", (ast.Const(0), ast.Const(1))),)
+
+
+def test_newlines_outside_blocks_are_insignificant():
+    program = parse("p(\n a,\n b\n)\n.\nq :-\n p(a, b).")
+    assert [str(s) for s in program.statements] == ["p(a, b).", "q :- p(a, b)."]
+
+
+SYNTAX_CASES = [
+    ("sign {", "f.sign:1:6: error: unexpected '{'", "expected a name"),
+    ("p(?x) :- q(?x)", "f.sign:1:15: error: unexpected end of file", "expected ',' or '.'"),
+    ("p(x);", "f.sign:1:5: error: unexpected ';'", "expected '.' or ':-'"),
+    ('p("abc', "f.sign:1:3: error: unterminated string", None),
+    ('sign a { name "a\\q" }', "f.sign:1:17: error: unknown escape '\\q' in a string", None),
+    ("query p(x", "f.sign:1:10: error: unexpected end of file", "expected ')' or ','"),
+    ("p(x) :- q(x), ?x >.", "f.sign:1:19: error: unexpected '.'",
+     "expected a term (name, string, number or ?variable)"),
+    ("p(x) :- .", "f.sign:1:9: error: unexpected '.'",
+     "expected a literal (atom, 'not' atom or comparison)"),
+    ("sign a {\n percept S1 S2 }", "f.sign:2:13: error: unexpected name 'S2'",
+     "expected ',', 'action', 'meaning', 'name', 'percept' or '}'"),
+    ("}", "f.sign:1:1: error: unexpected '}'",
+     "expected a statement (sign, fact, rule, query, world, learner, experiment or include)"),
+    ("learner g { sources per - run }", "f.sign:1:25: error: spaces are not allowed inside a hyphenated word",
+     "write 'per-run' without spaces"),
+    ("sign a { percept }", "f.sign:1:18: error: unexpected '}'", "expected 'cell', 'position' or a name"),
+    ("learner g {\n policy\n ( }", "f.sign:3:2: error: unexpected '('", "expected '}' or a setting name"),
+]
+
+
+@pytest.mark.parametrize("text, first_line, hint", SYNTAX_CASES)
+def test_syntax_errors_are_positioned_and_say_what_was_expected(text, first_line, hint):
+    with pytest.raises(SignSyntaxError) as info:
+        parse(text, "f.sign")
+    report = info.value.render().splitlines()
+    assert report[0] == first_line
+    column = int(first_line.split(":")[2])
+    assert report[2] == "    " + " " * (column - 1) + "^"
+    if hint is not None:
+        assert report[3] == hint
+    assert "__ANON" not in info.value.render()
+    assert "_SEP" not in info.value.render()
+
+
+def test_caret_sits_under_the_offending_column():
+    with pytest.raises(SignSyntaxError) as info:
+        parse("p(a).\nq(b) r(c).", "f.sign")
+    lines = info.value.render().splitlines()
+    assert lines[1] == "    q(b) r(c)."
+    assert lines[2].index("^") == lines[1].index("r")

@@ -1,0 +1,1 @@
+"""Foraging grid worlds."""
