@@ -11,7 +11,7 @@ import functools
 import threading
 from collections.abc import Iterator
 from importlib import resources
-from typing import Any
+from typing import Any, cast
 
 from lark import Lark, Token, Transformer, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 from lark.exceptions import VisitError
@@ -453,7 +453,7 @@ def parse(text: str, file: str = "<string>") -> ast.Program:
     try:
         with _LOCK:
             _BUILDER.source = source
-            statements = parser.parse(text)
+            statements = cast("tuple[ast.Statement, ...]", parser.parse(text))
     except UnexpectedInput as err:
         raise _syntax_error(err, source) from None
     except VisitError as err:

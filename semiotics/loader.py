@@ -219,8 +219,9 @@ def sign_facts(signs: Iterable[Sign]) -> list[Fact]:
             if sign.coordinates:
                 facts.append(Fact("coordinates", (sign.name,), pos))
             for i, sensor in enumerate(sign.sensors):
-                facts.append(Fact("percept", (sign.name, sensor), pos))
-                facts.append(Fact("slot", (sign.name, sensor, i), pos))
+                where = sign.sensor_position(sensor)
+                facts.append(Fact("percept", (sign.name, sensor), where))
+                facts.append(Fact("slot", (sign.name, sensor, i), where))
         elif sign.kind == "action" and sign.move is not None:
             facts.append(Fact("action_sign", (sign.name,), pos))
             facts.append(Fact("move", (sign.name, sign.move[0], sign.move[1]), pos))

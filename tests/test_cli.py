@@ -20,8 +20,8 @@ def run(capsys, *argv):
 def test_check_prints_a_summary_per_file(capsys):
     code, out, err = run(capsys, "check", str(PAPER))
     assert code == 0 and err == ""
-    assert out == (f"{PAPER}: ok: 16 signs, 9 sensors, 3 agents, 76 facts, 1 rules, 1 queries, "
-                   "1 worlds, 1 learners, 1 experiments\n").replace("1 learners", "2 learners")
+    assert out == (f"{PAPER}: ok: 16 signs, 9 sensors, 3 agents, 76 facts, 1 rules, 2 queries, "
+                   "1 worlds, 2 learners, 1 experiments\n")
 
 
 def test_check_reports_every_error_and_exits_1(capsys, tmp_path):

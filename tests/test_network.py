@@ -27,7 +27,7 @@ def test_binary_facts_are_edges_keyed_by_relation_with_positions(paper_model):
     percepts = sorted(b for a, b, k in net.edges("typeB", keys=True) if k == "percept")
     assert percepts == ["S1", "S2", "S3", "S4", "S5"]
     edge = net.edges["typeB", "S3", "percept"]
-    assert edge["slot"] == 2 and edge["position"].endswith(":29:1")
+    assert edge["slot"] == 2 and edge["position"].endswith(":29:30")
     assert net.has_edge("food", "object", key="is_a")
     assert net.edges["food", "object", "is_a"]["position"].endswith(":33:1")
     assert net.has_edge("food", '"F"', key="name")

@@ -12,7 +12,7 @@ def test_paper_sample_parses_into_statements_of_each_kind():
     kinds = [type(s).__name__ for s in program.statements]
     assert kinds.count("SignDecl") == 16
     assert kinds.count("Clause") == 3
-    assert kinds.count("Query") == 1
+    assert kinds.count("Query") == 2
     assert kinds.count("Block") == 4
 
 

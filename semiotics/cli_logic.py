@@ -1,0 +1,124 @@
+"""Commands over the inference engine: ``query`` and ``generates``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from grammar.errors import ConfigurationError
+from grammar.syntax import Atom, Const, Text, Var, format_value
+from semiotics.cli import _out, command, table
+
+__all__: list[str] = []
+
+
+def _show(value: Any) -> str:
+    return format_value(value)
+
+
+def _json_value(value: Any) -> Any:
+    if isinstance(value, (int, float)):
+        return value
+    return format_value(value) if isinstance(value, Text) else str(value)
+
+
+def _instantiate(atom: Atom, answer: dict[str, Any]) -> Atom:
+    args = tuple(Const(answer[a.name]) if isinstance(a, Var) else a for a in atom.args)
+    return Atom(atom.predicate, args, atom.position)
+
+
+def _query_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("atom", nargs="?", metavar="ATOM", help="e.g. 'corresponds(typeB, ?t, typeA, ?s)'; default: the file's queries")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--explain", action="store_true", help="print a proof tree, with source positions, for each answer")
+    mode.add_argument("--whynot", action="store_true", help="for a ground atom that does not hold: which literal of each rule fails")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+@command("query", "answer queries over the semantic network, with proofs (--explain) or failures (--whynot)", _query_args)
+def _query(args: argparse.Namespace) -> int:
+    from semiotics.inference import evaluate, parse_atom
+    from semiotics.model import load
+
+    model = load(Path(args.file))
+    interpretation = evaluate(model)
+    atoms = [parse_atom(args.atom)] if args.atom else [q.atom for q in model.queries]
+    if not atoms:
+        raise ConfigurationError(f"{args.file} has no query statements; give an ATOM")
+    results: list[dict[str, Any]] = []
+    for atom in atoms:
+        if args.whynot:
+            report = interpretation.whynot(atom)
+            if args.json:
+                results.append({"query": str(atom), "holds": report.holds,
+                                "reasons": [{"rule": str(r.rule), "position": str(r.rule.position),
+                                             "literal": r.literal, "explanation": r.explanation}
+                                            for r in report.reasons]})
+            else:
+                _out(report.render() + "\n")
+            continue
+        answers = interpretation.query(atom)
+        if args.json:
+            entry: dict[str, Any] = {"query": str(atom), "answers": [
+                {k: _json_value(v) for k, v in a.items()} for a in answers]}
+            if args.explain:
+                entry["proofs"] = [interpretation.explain(_instantiate(atom, a)).render() for a in answers]
+            results.append(entry)
+            continue
+        _out(f"query {atom}.\n")
+        if args.explain:
+            for answer in answers:
+                _out(interpretation.explain(_instantiate(atom, answer)).render() + "\n")
+            if not answers:
+                _out("  no answers\n")
+            continue
+        names = list(dict.fromkeys(atom.variables()))
+        if not names:
+            _out("  yes\n" if answers else "  no\n")
+        elif not answers:
+            _out("  no answers\n")
+        else:
+            _out(table([[_show(a[n]) for n in names] for a in answers], [f"?{n}" for n in names]))
+    if args.json:
+        _out(json.dumps(results, indent=2) + "\n")
+    return 0
+
+
+def _generates_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--source", required=True, metavar="AGENT")
+    p.add_argument("--target", required=True, metavar="AGENT")
+    p.add_argument("--state", metavar="READINGS", help='a target state, e.g. "@,F,0,0,0" (labels or sign names)')
+    p.add_argument("--count", action="store_true", help="print how many source states (for every target state without --state)")
+    p.add_argument("--limit", type=int, metavar="N", help="print at most N source states")
+
+
+@command("generates", "list the source states a target state generates (s_b ⊆ s_a)", _generates_args)
+def _generates(args: argparse.Namespace) -> int:
+    from semiotics.model import load
+
+    if args.limit is not None and args.limit < 0:
+        raise ConfigurationError("--limit must be >= 0")
+    mapping = load(Path(args.file)).mapping(args.source, args.target)
+    if args.state is None:
+        if not args.count:
+            raise ConfigurationError("give --state READINGS, or --count for every target state")
+        rows = [(",".join(mapping.labels(s, "target")), mapping.count(s)) for s in mapping.target_states()]
+        _out(table(rows, (f"{args.target} state", f"{args.source} states")))
+        _out(f"{len(rows)} target states; {sum(n for _, n in rows)} source states in all "
+             f"(of {mapping.source_size})\n")
+        return 0
+    if args.count:
+        _out(f"{mapping.count(args.state)}\n")
+        return 0
+    shown = 0
+    for state in mapping.generates(args.state):
+        if args.limit is not None and shown >= args.limit:
+            break
+        sys.stdout.write(",".join(mapping.labels(state)) + "\n")
+        shown += 1
+    return 0

@@ -1,0 +1,426 @@
+"""Inference over a model: the prelude and the file's rules, evaluated.
+
+:func:`evaluate` returns an :class:`Interpretation`, which answers queries and
+explains its answers (:meth:`Interpretation.explain`) or their absence
+(:meth:`Interpretation.whynot`).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Iterator
+from dataclasses import dataclass
+from importlib import resources
+from typing import TYPE_CHECKING, Any
+
+from grammar.errors import SemioticsError, SignSyntaxError
+from grammar.parser import parse
+from grammar.syntax import Atom, Clause, Comparison, Const, Negation, Position, Text, Var, format_value
+from semiotics.datalog import (
+    Database,
+    check_arities,
+    compare,
+    compile_program,
+    evaluate_program,
+    ground_atoms,
+    unknown_predicate,
+)
+from semiotics.specs import Fact
+
+if TYPE_CHECKING:
+    from semiotics.model import Model
+
+__all__ = ["evaluate", "Interpretation", "Proof", "WhyNot", "Reason", "prelude", "parse_atom"]
+
+PRELUDE_NAME = "prelude.sign"
+
+
+@functools.lru_cache(maxsize=1)
+def prelude() -> tuple[Clause, ...]:
+    """The framework's rules (``semiotics/prelude.sign``, shipped with the package)."""
+    text = resources.files("semiotics").joinpath(PRELUDE_NAME).read_text("utf-8")
+    return tuple(s for s in parse(text, PRELUDE_NAME).statements if isinstance(s, Clause))
+
+
+def parse_atom(text: str) -> Atom:
+    """Read one atom, such as ``corresponds(typeB, S2, typeA, ?s)``.
+
+    Examples
+    --------
+    >>> str(parse_atom("p(a, ?x)"))
+    'p(a, ?x)'
+    """
+    source = text.strip()
+    if source.startswith("query "):
+        source = source[len("query "):]
+    source = source.rstrip(".").rstrip()
+    program = parse(source + ".", "<query>")
+    if len(program.statements) != 1 or not isinstance(program.statements[0], Clause) or program.statements[0].body:
+        raise SignSyntaxError(f"expected one atom such as p(a, ?x), not {text!r}")
+    return program.statements[0].head
+
+
+def _sort_key(value: Any) -> tuple[int, Any]:
+    if isinstance(value, (int, float)):
+        return (0, value)
+    if isinstance(value, Text):
+        return (2, value.value)
+    return (1, str(value))
+
+
+@dataclass(frozen=True)
+class Proof:
+    """Why a fact holds: the rule that derived it and the proofs of its body.
+
+    A fact of the file (or of a sign block) is a leaf whose ``position`` is
+    where it was written; ``rule`` is None there. Negations and comparisons in
+    a rule body appear as leaves with a ``note``.
+    """
+
+    fact: Fact
+    rule: Clause | None
+    position: Position | None
+    children: tuple[Proof, ...] = ()
+    note: str | None = None
+
+    def __repr__(self) -> str:  # shallow: proofs can be thousands of levels deep
+        return f"Proof({self.fact}, rule={self.rule}, children={len(self.children)})"
+
+    def render(self) -> str:
+        """The proof as an indented tree, one line a step, with positions."""
+        lines: list[str] = []
+        stack: list[tuple[Proof, int]] = [(self, 0)]
+        while stack:
+            node, depth = stack.pop()
+            pad = "  " * depth
+            where = f"  [{node.position}]" if node.position else ""
+            if node.note is not None:
+                lines.append(f"{pad}{node.note}")
+            elif node.rule is None:
+                lines.append(f"{pad}{node.fact}  fact{where}")
+            else:
+                lines.append(f"{pad}{node.fact}  by rule {node.rule}{where}")
+            for child in reversed(node.children):
+                stack.append((child, depth + 1))
+        return "\n".join(lines)
+
+    def depth(self) -> int:
+        """Length of the longest path to a leaf (a fact has depth 0)."""
+        best = 0
+        stack: list[tuple[Proof, int]] = [(self, 0)]
+        while stack:
+            node, d = stack.pop()
+            best = max(best, d)
+            stack.extend((c, d + 1) for c in node.children)
+        return best
+
+
+@dataclass(frozen=True)
+class Reason:
+    """Why one candidate rule does not derive the fact."""
+
+    rule: Clause
+    literal: str
+    explanation: str
+
+
+@dataclass(frozen=True)
+class WhyNot:
+    """Why a fact does not hold: a reason for each rule whose head matches."""
+
+    fact: Fact
+    holds: bool
+    reasons: tuple[Reason, ...]
+    is_fact_predicate: bool
+
+    def render(self) -> str:
+        if self.holds:
+            return f"{self.fact} holds (see --explain)"
+        lines = [f"{self.fact} does not hold:"]
+        if not self.reasons:
+            what = "no such fact was given" if self.is_fact_predicate else "no fact or rule has this predicate"
+            lines.append(f"  no rule derives it and {what}")
+        for reason in self.reasons:
+            where = f" [{reason.rule.position}]" if reason.rule.position else ""
+            lines.append(f"  rule {reason.rule}{where}")
+            lines.append(f"    fails at {reason.literal}: {reason.explanation}")
+        return "\n".join(lines)
+
+
+class Interpretation:
+    """The facts a model's rules entail, with their derivations."""
+
+    def __init__(self, model: Model | None, db: Database, rules: list[Clause], arities: dict[str, int]) -> None:
+        self.model = model
+        self.db = db
+        self.rules = rules
+        self.arities = arities
+
+    # ---- facts ----------------------------------------------------------
+    def facts(self, predicate: str) -> set[tuple[Any, ...]]:
+        """Every tuple of ``predicate`` (given and derived)."""
+        rel = self.db.relations.get(predicate)
+        return set(rel.tuples) if rel is not None else set()
+
+    def holds(self, predicate: str, args: tuple[Any, ...]) -> bool:
+        return self.db.holds(predicate, args)
+
+    def derived_facts(self) -> Iterator[Fact]:
+        """The facts the rules derived that were not given, in derivation order."""
+        for predicate, derivations in self.db.derivations.items():
+            for args, (plan, _) in derivations.items():
+                yield Fact(predicate, args, plan.clause.position)
+
+    def _check_predicate(self, atom: Atom) -> None:
+        if atom.predicate not in self.arities and atom.predicate not in self.db.relations:
+            raise unknown_predicate(atom.predicate, self.arities, atom.position)
+        arity = self.arities.get(atom.predicate)
+        if arity is not None and arity != atom.arity:
+            from grammar.errors import LogicError
+
+            raise LogicError(
+                f"'{atom.predicate}' takes {arity} argument{'s' * (arity != 1)}, not {atom.arity}",
+                atom.position,
+            )
+
+    def query(self, atom: Atom | str) -> list[dict[str, Any]]:
+        """The bindings of the atom's variables for which it holds, sorted.
+
+        Raises
+        ------
+        SignReferenceError
+            For a predicate no fact or rule defines (the closest is suggested).
+        """
+        if isinstance(atom, str):
+            atom = parse_atom(atom)
+        self._check_predicate(atom)
+        names = list(dict.fromkeys(atom.variables()))
+        seen: set[tuple[Any, ...]] = set()
+        out: list[tuple[Any, ...]] = []
+        for _, binding in ground_atoms(self.db, atom):
+            row = tuple(binding[n] for n in names)
+            if row not in seen:
+                seen.add(row)
+                out.append(row)
+        out.sort(key=lambda r: tuple(_sort_key(v) for v in r))
+        return [dict(zip(names, row, strict=True)) for row in out]
+
+    # ---- provenance -----------------------------------------------------------
+    def _ground(self, atom: Atom | str | Fact) -> Fact:
+        if isinstance(atom, Fact):
+            return atom
+        if isinstance(atom, str):
+            atom = parse_atom(atom)
+        self._check_predicate(atom)
+        if atom.variables():
+            raise SemioticsError(
+                f"explain and whynot take a ground fact, not {atom} (it has variables)",
+                atom.position,
+                "query it first, then explain one of the answers",
+            )
+        return Fact(atom.predicate, tuple(a.value for a in atom.args if isinstance(a, Const)), atom.position)
+
+    def explain(self, fact: Atom | str | Fact) -> Proof:
+        """The proof tree of a fact that holds (built without recursion, so deep
+        proofs are fine).
+
+        Raises
+        ------
+        SemioticsError
+            When the fact does not hold (see :meth:`whynot`).
+        """
+        goal = self._ground(fact)
+        if not self.db.holds(goal.predicate, goal.args):
+            raise SemioticsError(f"{goal} does not hold, so it has no proof", goal.position,
+                                 "ask whynot for the reason")
+        memo: dict[tuple[str, tuple[Any, ...]], Proof] = {}
+        stack: list[tuple[str, tuple[Any, ...], bool]] = [(goal.predicate, goal.args, False)]
+        while stack:
+            predicate, args, expanded = stack.pop()
+            key = (predicate, args)
+            if key in memo:
+                continue
+            derivation = self.db.derivations.get(predicate, {}).get(args)
+            if derivation is None:
+                memo[key] = Proof(Fact(predicate, args), None, self.db.origins.get(key))
+                continue
+            plan, row = derivation
+            parts = plan.split(row)
+            body_keys = [(plan.clause.body[i].predicate, parts[i]) for i in sorted(parts)]  # type: ignore[union-attr]
+            if not expanded:
+                stack.append((predicate, args, True))
+                stack.extend((p, a, False) for p, a in body_keys if (p, a) not in memo)
+                continue
+            children: list[Proof] = []
+            for i, literal in enumerate(plan.clause.body):
+                if isinstance(literal, Atom):
+                    children.append(memo[(literal.predicate, parts[i])])
+                else:
+                    children.append(Proof(Fact("check", ()), None, literal.position,
+                                          note=_note(literal, plan.variables, row)))
+            memo[key] = Proof(Fact(predicate, args), plan.clause, plan.clause.position, tuple(children))
+        return memo[(goal.predicate, goal.args)]
+
+    def whynot(self, fact: Atom | str | Fact) -> WhyNot:
+        """For each rule whose head matches, the first body literal that fails."""
+        goal = self._ground(fact)
+        if self.db.holds(goal.predicate, goal.args):
+            return WhyNot(goal, True, (), False)
+        reasons = []
+        for rule in self.rules:
+            if rule.head.predicate != goal.predicate or rule.head.arity != len(goal.args):
+                continue
+            binding = _unify(rule.head, goal.args)
+            if binding is None:
+                reasons.append(Reason(rule, str(rule.head), f"the head does not match {goal}"))
+                continue
+            literal, explanation = self._first_failure(rule, binding)
+            reasons.append(Reason(rule, literal, explanation))
+        is_fact_predicate = any(p == goal.predicate for p, _ in self.db.origins) if reasons == [] else True
+        return WhyNot(goal, False, tuple(reasons), is_fact_predicate)
+
+    def _first_failure(self, rule: Clause, binding: dict[str, Any]) -> tuple[str, str]:
+        """Search the body left to right; report the literal where the deepest
+        partial match stops."""
+        best = (-1, binding)
+        stack: list[tuple[int, dict[str, Any]]] = [(0, binding)]
+        explored = 0
+        while stack and explored < 100_000:
+            depth, current = stack.pop()
+            explored += 1
+            if depth > best[0]:
+                best = (depth, current)
+            if depth == len(rule.body):
+                break
+            literal = rule.body[depth]
+            for extended in self._extend(literal, current):
+                stack.append((depth + 1, extended))
+        depth, current = best
+        if depth >= len(rule.body):  # pragma: no cover - the fact would hold
+            return (str(rule.head), "every literal holds")
+        literal = rule.body[depth]
+        text = _substitute(literal, current)
+        if isinstance(literal, Atom):
+            return (text, f"no fact matches {text}")
+        if isinstance(literal, Negation):
+            return (text, f"{_substitute(literal.atom, current)} holds")
+        return (text, "the comparison is false")
+
+    def _extend(self, literal: Atom | Negation | Comparison, binding: dict[str, Any]) -> Iterator[dict[str, Any]]:
+        if isinstance(literal, Atom):
+            ground = _bind_atom(literal, binding)
+            for _, found in ground_atoms(self.db, ground):
+                yield {**binding, **found}
+        elif isinstance(literal, Negation):
+            ground = _bind_atom(literal.atom, binding)
+            if ground.variables() or not self.db.holds(ground.predicate, tuple(a.value for a in ground.args)):  # type: ignore[union-attr]
+                yield binding
+        else:
+            left = _value(literal.left, binding)
+            right = _value(literal.right, binding)
+            if left is not _UNBOUND and right is not _UNBOUND and compare(literal.op, left, right):
+                yield binding
+
+
+_UNBOUND = object()
+
+
+def _value(term: Var | Const, binding: dict[str, Any]) -> Any:
+    if isinstance(term, Const):
+        return term.value
+    return binding.get(term.name, _UNBOUND)
+
+
+def _bind_atom(atom: Atom, binding: dict[str, Any]) -> Atom:
+    args = tuple(Const(binding[a.name]) if isinstance(a, Var) and a.name in binding else a for a in atom.args)
+    return Atom(atom.predicate, args, atom.position)
+
+
+def _substitute(literal: Atom | Negation | Comparison, binding: dict[str, Any]) -> str:
+    if isinstance(literal, Atom):
+        return str(_bind_atom(literal, binding))
+    if isinstance(literal, Negation):
+        return f"not {_bind_atom(literal.atom, binding)}"
+
+    def show(term: Var | Const) -> str:
+        value = _value(term, binding)
+        return str(term) if value is _UNBOUND else format_value(value)
+
+    return f"{show(literal.left)} {literal.op} {show(literal.right)}"
+
+
+def _unify(head: Atom, args: tuple[Any, ...]) -> dict[str, Any] | None:
+    binding: dict[str, Any] = {}
+    for term, value in zip(head.args, args, strict=True):
+        if isinstance(term, Const):
+            if term.value != value:
+                return None
+        elif term.name in binding and binding[term.name] != value:
+            return None
+        else:
+            binding[term.name] = value
+    return binding
+
+
+def _note(literal: Negation | Comparison, variables: dict[str, int], row: tuple[Any, ...]) -> str:
+    binding = {name: row[i] for name, i in variables.items()}
+    text = _substitute(literal, binding)
+    if isinstance(literal, Negation):
+        return f"{text}  holds: no such fact"
+    return f"{text}  holds"
+
+
+def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), facts: tuple[Fact, ...] = (),
+             provenance: bool = True, use_prelude: bool = True) -> Interpretation:
+    """Evaluate the prelude and the model's rules over the model's facts.
+
+    Parameters
+    ----------
+    model
+        The model whose facts and rules to use (may be None with ``clauses``).
+    clauses, facts
+        More rules and facts (used by benchmarks and tests without a model).
+    provenance
+        Keep each derived fact's first derivation, for :meth:`Interpretation.explain`.
+    use_prelude
+        Include the framework's prelude rules.
+
+    Raises
+    ------
+    LogicError
+        For unsafe rules, negation through recursion, or a predicate with two arities.
+
+    Examples
+    --------
+    >>> from semiotics import load
+    >>> model = load("edge(a, b). edge(b, c). path(?x, ?y) :- edge(?x, ?y). "
+    ...              "path(?x, ?z) :- edge(?x, ?y), path(?y, ?z).")
+    >>> evaluate(model).query("path(a, ?to)")
+    [{'to': 'b'}, {'to': 'c'}]
+    >>> print(evaluate(model).explain("path(a, c)").render())  # doctest: +NORMALIZE_WHITESPACE
+    path(a, c)  by rule path(?x, ?z) :- edge(?x, ?y), path(?y, ?z).  [<string>:1:55]
+      edge(a, b)  fact  [<string>:1:1]
+      path(b, c)  by rule path(?x, ?y) :- edge(?x, ?y).  [<string>:1:25]
+        edge(b, c)  fact  [<string>:1:13]
+    """
+    rules: list[Clause] = list(prelude()) if use_prelude else []
+    all_facts: list[Fact] = []
+    queries: list[Atom] = []
+    if model is not None:
+        rules.extend(model.rules)
+        all_facts.extend(model.facts)
+        queries.extend(q.atom for q in model.queries)
+    rules.extend(c for c in clauses if not c.is_fact)
+    all_facts.extend(facts)
+    for clause in clauses:
+        if clause.is_fact:
+            all_facts.append(Fact(clause.head.predicate,
+                                  tuple(a.value for a in clause.head.args if isinstance(a, Const)),
+                                  clause.head.position))
+    arities = check_arities(rules, ((f.predicate, len(f.args), f.position) for f in all_facts), queries)
+    program = compile_program(rules)
+    db = Database()
+    for fact in all_facts:
+        db.add_fact(fact.predicate, fact.args, fact.position)
+    evaluate_program(program, db, provenance)
+    return Interpretation(model, db, program.clauses, arities)
