@@ -70,6 +70,8 @@ class Position:
     source: Source | None = field(default=None, compare=False, repr=False, hash=False)
 
     def __str__(self) -> str:
+        if self.line <= 0:  # a whole file (a saved table, say), no line in it
+            return self.file
         return f"{self.file}:{self.line}:{self.column}"
 
     def source_line(self) -> str | None:

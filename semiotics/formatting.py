@@ -49,7 +49,9 @@ def _world(world: WorldSpec) -> list[str]:
         f"border {world.border}",
         f"food {world.food}",
         f"obstacles {world.obstacles}",
-    ]
+        f"food_sign {world.food_sign}",
+        f"empty_sign {world.empty_sign}",
+    ] + ([f"interior {world.interior}"] if world.interior is not None else [])
 
 
 def _learner(learner: LearnerSpec) -> list[str]:

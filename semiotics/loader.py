@@ -255,8 +255,22 @@ def _check_signs(signs: dict[str, Sign], errors: list[SemioticsError]) -> None:
 
 
 def _check_world(world: WorldSpec, signs: dict[str, Sign], errors: list[SemioticsError]) -> None:
-    border = signs.get(world.border)
     objects = [s.name for s in signs.values() if s.kind == "object"]
+    roles = [("food_sign", world.food_sign, world.food > 0), ("empty_sign", world.empty_sign, True),
+             ("interior", world.interior, world.interior is not None)]
+    for setting, name, needed in roles:
+        if not needed or name is None:
+            continue
+        sign = signs.get(name)
+        if sign is None or sign.kind != "object":
+            errors.append(
+                SignReferenceError(
+                    f"world '{world.name}': '{setting}' names '{name}', which is not an object sign",
+                    world.position,
+                    did_you_mean(name, objects) or f"declare it: sign {name} {{ name \"...\" }}",
+                )
+            )
+    border = signs.get(world.border)
     if border is None:
         errors.append(
             SignReferenceError(

@@ -164,6 +164,9 @@ WORLD_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "border": lambda s: {"border": _single_word(s, "a sign name")},
     "food": lambda s: {"food": _non_negative(s)},
     "obstacles": lambda s: {"obstacles": _non_negative(s)},
+    "interior": lambda s: {"interior": _single_word(s, "a sign name")},
+    "food_sign": lambda s: {"food_sign": _single_word(s, "a sign name")},
+    "empty_sign": lambda s: {"empty_sign": _single_word(s, "a sign name")},
 }
 
 

@@ -112,7 +112,9 @@ class WorldSpec:
 
     ``width`` x ``height`` free cells, surrounded by a one-cell ``border`` of
     obstacle signs; ``food`` items, at most one per cell; ``obstacles`` random
-    interior obstacle cells (default none).
+    interior obstacle cells (default none) shown as the ``interior`` sign.
+    ``food_sign`` and ``empty_sign`` say which object signs a sensor reports
+    for food and for an empty cell.
     """
 
     name: str
@@ -121,7 +123,15 @@ class WorldSpec:
     border: str = "obstacle"
     food: int = 100
     obstacles: int = 0
+    interior: str | None = None
+    food_sign: str = "food"
+    empty_sign: str = "empty"
     position: Position | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def interior_sign(self) -> str:
+        """The sign of interior obstacles (the border's sign unless set)."""
+        return self.interior if self.interior is not None else self.border
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,9 @@ VALIDATION_CASES = [
     (BASE + "world w { size 5 x 5; border wall; food 1 }",
      "f.sign:2:1: error: world 'w': the border sign 'wall' is not declared"),
     (BASE + "world w { size 0 x 3 }", "f.sign:2:16: error: the world size must be positive, not 0"),
-    ("world w { size 15 by 15 }", "f.sign:1:1: error: world 'w': the border sign 'obstacle' is not declared"),
+    (BASE + "world w { size 15 by 15 }", "f.sign:2:11: error: 'size' is written WIDTH x HEIGHT, e.g. 'size 15 x 15'"),
+    ('sign obstacle { }\nsign empty { }\nworld w { size 5 x 5; food 1 }',
+     "f.sign:3:1: error: world 'w': 'food_sign' names 'food', which is not an object sign"),
     ("learner g { alpha 1.5 }", "f.sign:1:19: error: 'alpha' must be in [0, 1], not 1.5"),
     ("learner g { gamma -0.1 }", "f.sign:1:19: error: 'gamma' must be in [0, 1], not -0.1"),
     ("learner g { epsilon 2 }", "f.sign:1:21: error: 'epsilon' must be in [0, 1], not 2"),
@@ -95,7 +97,7 @@ def test_include_cycle_is_reported_where_it_closes():
 def test_includes_resolve_relative_to_the_including_file(monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)
     model = load(DATA / "uses_base.sign")
-    assert [s.name for s in model.signs] == ["agent", "food", "obstacle", "S1", "S2", "typeB"]
+    assert [s.name for s in model.signs] == ["agent", "food", "obstacle", "empty", "S1", "S2", "typeB"]
     assert len(model.files) == 2
 
 

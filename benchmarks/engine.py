@@ -1,0 +1,103 @@
+"""Speed of the compiled engine against the reference, side by side in one run.
+
+Prints env-steps/s (world step + observation + policy + Q update) for typeA
+and typeB, argmax and softmax, with 1 and 2 worker processes (``train``, end
+to end), the reference implementation's speed and the ratio; then the compile
+time with an empty numba cache, and the time of the same first call once the
+on-disk cache is warm (each in a fresh process).
+
+    python benchmarks/engine.py [--runs 10] [--steps 1000000] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+FIRST_CALL = """
+import time
+t0 = time.perf_counter()
+from semiotics import load
+from learning.train import train
+m = load({paper!r})
+train(m, "typeB", "greedy", "paper", steps=1000, runs=1, seed=0)
+train(m, "typeB", "boltz", "paper", steps=1000, runs=1, seed=0)
+print(time.perf_counter() - t0)
+"""
+
+
+def first_call_seconds(cache: str) -> float:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
+    code = FIRST_CALL.format(paper=str(ROOT / "examples" / "paper.sign"))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def reference_speed(model, agent: str, learner: str, steps: int) -> float:
+    from learning.reference import run_reference
+    from learning.train import initial_tables, prepare_runs
+    from worlds.foraging import ForagingWorld
+    from worlds.observe import build_observer
+    from worlds.rng import PyStream, run_seeds
+
+    spec = model.learner(learner)
+    observer = build_observer(model, agent, model.world("paper"))
+    seeds = run_seeds(0, 1)
+    setup = prepare_runs(observer, spec, seeds)
+    q = initial_tables(spec, observer.n_states, seeds)[0]
+    counts = q.astype("int64") * 0
+    world = ForagingWorld(observer.layout, PyStream(int(setup.states[0])), setup.worlds[0])
+    t0 = time.perf_counter()
+    run_reference(world, observer, spec, q, counts, steps, 1000)
+    return steps / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=10)
+    parser.add_argument("--steps", type=int, default=1_000_000, help="steps per run")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--reference-steps", type=int, default=30_000)
+    args = parser.parse_args()
+
+    from learning.train import train
+    from semiotics import load
+
+    model = load(ROOT / "examples" / "paper.sign")
+    train(model, "typeB", "greedy", "paper", steps=100, runs=2, seed=0)  # compile / load cache
+    train(model, "typeB", "boltz", "paper", steps=100, runs=2, seed=0)
+    total = args.runs * args.steps
+    print(f"{args.runs} runs x {args.steps:,} steps = {total:,} env-steps per measurement; median of {args.repeats}")
+    print(f"{'agent':6} {'policy':8} {'1 proc (M/s)':>13} {'2 procs (M/s)':>14} {'2p/1p':>6} "
+          f"{'reference (k/s)':>16} {'1p/reference':>13}")
+    for agent in ("typeA", "typeB"):
+        for learner, policy in (("greedy", "argmax"), ("boltz", "softmax")):
+            speeds = {}
+            for jobs in (1, 2):
+                times = []
+                for _ in range(args.repeats):
+                    t0 = time.perf_counter()
+                    train(model, agent, learner, "paper", steps=args.steps, runs=args.runs, seed=1, jobs=jobs)
+                    times.append(time.perf_counter() - t0)
+                speeds[jobs] = total / statistics.median(times)
+            ref = reference_speed(model, agent, learner, args.reference_steps)
+            print(f"{agent:6} {policy:8} {speeds[1] / 1e6:>13.2f} {speeds[2] / 1e6:>14.2f} {speeds[2] / speeds[1]:>6.2f} "
+                  f"{ref / 1e3:>16.1f} {speeds[1] / ref:>13.0f}")
+    with tempfile.TemporaryDirectory() as cache:
+        cold = first_call_seconds(cache)
+        warm = first_call_seconds(cache)
+    print(f"first call in a fresh process (imports + compile, empty cache): {cold:.2f} s; "
+          f"with the on-disk cache warm: {warm:.2f} s")
+
+
+if __name__ == "__main__":
+    main()

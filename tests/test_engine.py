@@ -1,0 +1,61 @@
+"""learning.engine: the compiled loop reproduces the reference exactly."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from learning.reference import run_reference
+from learning.train import initial_tables, prepare_runs, run_engine
+from semiotics import load
+from tests.conftest import PAPER
+from worlds.foraging import ForagingWorld
+from worlds.observe import build_observer
+from worlds.rng import PyStream, run_seeds
+
+MODEL = load(PAPER)
+STEPS = 3000
+
+
+@pytest.mark.parametrize("agent", ["typeA", "typeB", "xy"])
+@pytest.mark.parametrize("policy", ["argmax", "softmax"])
+@pytest.mark.parametrize("update", ["qlearning", "sarsa"])
+def test_engine_and_reference_give_identical_trajectories(agent, policy, update):
+    base = MODEL.learner("greedy" if policy == "argmax" else "boltz")
+    learner = replace(base, update=update, epsilon=0.1 if policy == "argmax" else 0.02)
+    world = replace(MODEL.world("paper"), obstacles=12, food=40)
+    observer = build_observer(MODEL, agent, world)
+    seeds = run_seeds(2024, 2)
+    setup = prepare_runs(observer, learner, seeds)
+    q0 = initial_tables(learner, observer.n_states, seeds)
+    q_engine, counts_engine = q0.copy(), np.zeros(q0.shape, dtype=np.int64)
+    out = run_engine(setup, q_engine, counts_engine, STEPS, 500, record=True)
+    for r in range(2):
+        stream = PyStream(int(setup.states[r]))
+        ref_world = ForagingWorld(observer.layout, stream, setup.worlds[r])
+        q_ref, counts_ref = q0[r].copy(), np.zeros(q0[r].shape, dtype=np.int64)
+        trace = run_reference(ref_world, observer, learner, q_ref, counts_ref, STEPS, 500)
+        assert trace.positions == out["positions"][r].tolist()
+        assert trace.rewards == out["rewards"][r].tolist()
+        assert np.array_equal(trace.food, out["food"][r])
+        assert np.array_equal(q_ref, q_engine[r])  # bit for bit
+        assert np.array_equal(counts_ref, counts_engine[r])
+        assert stream.state == int(out["states"][r])  # both drew exactly the same numbers
+        assert ref_world.agent == int(out["agents"][r])
+        assert sum(trace.rewards) > 0
+
+
+def test_ties_are_broken_at_random_in_both():
+    learner = replace(MODEL.learner("greedy"), init=replace(MODEL.learner("greedy").init, kind="zeros"))
+    observer = build_observer(MODEL, "typeB", MODEL.world("paper"))
+    seeds = run_seeds(5, 1)
+    setup = prepare_runs(observer, learner, seeds)
+    q = np.zeros((1, observer.n_states, 5))
+    counts = np.zeros(q.shape, dtype=np.int64)
+    out = run_engine(setup, q, counts, 400, 100, record=True)
+    stream = PyStream(int(setup.states[0]))
+    q_ref, c_ref = np.zeros((observer.n_states, 5)), np.zeros((observer.n_states, 5), dtype=np.int64)
+    trace = run_reference(ForagingWorld(observer.layout, stream, setup.worlds[0]), observer, learner, q_ref, c_ref, 400, 100)
+    assert trace.positions == out["positions"][0].tolist()
+    first_state_actions = np.nonzero(counts[0].sum(axis=0))[0]
+    assert len(first_state_actions) > 1  # all-zero rows: several actions were tried

@@ -1,0 +1,52 @@
+"""worlds.render and 'semiotics render'."""
+
+import numpy as np
+import pytest
+
+from learning.tables import save_result
+from learning.train import train
+from semiotics.cli import main
+from tests.conftest import PAPER
+from worlds.foraging import ForagingWorld
+from worlds.observe import build_observer
+from worlds.render import render_text, rgb_array
+from worlds.rng import PyStream
+
+
+def test_text_and_frames_show_the_world(paper_model):
+    observer = build_observer(paper_model, "typeB", paper_model.world("paper"))
+    world = ForagingWorld(observer.layout, PyStream(0))
+    text = render_text(world.grid, world.agent, observer.layout)
+    rows = text.splitlines()
+    assert len(rows) == 17 and all(len(r) == 17 for r in rows)
+    assert text.count("@") == 1 and text.count("F") == 100 and rows[0] == "#" * 17
+    frame = rgb_array(world.grid, world.agent, observer.layout, cell=8)
+    assert frame.shape == (17 * 8, 17 * 8, 3) and frame.dtype == np.uint8
+
+
+def test_render_png_gif_and_view(tmp_path, capsys, paper_model):
+    for name, extra in (("w.png", []), ("v.png", ["--agent", "typeA", "--view"]), ("a.gif", ["--steps", "12"])):
+        out = tmp_path / name
+        assert main(["render", str(PAPER), "--world", "paper", *extra, "-o", str(out)]) == 0
+        data = out.read_bytes()
+        assert data[:4] in (b"\x89PNG", b"GIF8")
+
+
+def test_render_acts_greedily_from_a_saved_table(tmp_path, capsys, paper_model):
+    table = tmp_path / "t.npz"
+    save_result(table, train(paper_model, "typeB", "greedy", "paper", steps=5000, runs=1, seed=1), run=0)
+    assert main(["render", str(PAPER), "--world", "paper", "--agent", "typeB", "--table", str(table),
+                 "--steps", "50"]) == 0
+    assert capsys.readouterr().out.count("@") == 1
+    code = main(["render", str(PAPER), "--world", "paper", "--agent", "typeA", "--table", str(table)])
+    assert code == 1 and "the table is for typeB" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--world", "papr"], "unknown world 'papr'"),
+    (["--world", "paper", "-o", "x.jpg"], "must end in .png or .gif"),
+    (["--world", "paper", "--steps", "-1"], "must be >= 0"),
+])
+def test_render_rejects_bad_arguments(capsys, argv, message):
+    assert main(["render", str(PAPER), *argv]) == 1
+    assert message in capsys.readouterr().err

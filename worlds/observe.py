@@ -1,0 +1,153 @@
+"""Observations: what an agent's sensors read, as an index into its table.
+
+An observation is the tuple of readings in percept order; its index is the
+C-order (row-major) index over the sensors' alphabets, the first sensor the
+most significant axis. A problem-space agent (``percept position``) observes
+its cell: axes (x, y), index ``x * height + y``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from grammar.errors import LogicError
+from semiotics.specs import WorldSpec
+from worlds.grid import Layout, make_layout
+from worlds.objects import AGENT, BORDER, CODES, EMPTY, FOOD, INTERIOR
+
+if TYPE_CHECKING:
+    from semiotics.inference import Interpretation
+    from semiotics.model import Model
+
+__all__ = ["Observer", "build_observer"]
+
+
+@dataclass(frozen=True, eq=False)
+class Observer:
+    """How one agent sees one world layout.
+
+    Attributes
+    ----------
+    agent
+        The agent sign's name.
+    axes
+        ``(sensor, alphabet)`` per table axis (``("x", ...)``, ``("y", ...)`` for
+        a problem-space agent).
+    offsets
+        Flat grid offset of each sensor's cell from the agent's.
+    lookup
+        ``lookup[k, code]``: the reading index sensor ``k`` gives for a cell
+        code (-1 where the sensor cannot read it).
+    strides
+        C-order strides of the state index.
+    coordinates
+        True for a problem-space agent.
+    """
+
+    agent: str
+    axes: tuple[tuple[str, tuple[str, ...]], ...]
+    layout: Layout
+    offsets: np.ndarray
+    lookup: np.ndarray
+    strides: np.ndarray
+    coordinates: bool
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The table's state axes (the action axis excluded)."""
+        return tuple(len(alphabet) for _, alphabet in self.axes)
+
+    @property
+    def n_states(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def sensors(self) -> tuple[str, ...]:
+        return tuple(name for name, _ in self.axes)
+
+    def index(self, grid: np.ndarray, agent_cell: int) -> int:
+        """The state index of the agent at ``agent_cell`` in ``grid``."""
+        if self.coordinates:
+            x, y = self.layout.xy(agent_cell)
+            return x * self.layout.height + y
+        state = 0
+        for k in range(len(self.offsets)):
+            code = int(grid[agent_cell + int(self.offsets[k])])
+            reading = int(self.lookup[k, code])
+            state += reading * int(self.strides[k])
+        return state
+
+    def readings(self, state: int) -> tuple[str, ...]:
+        """The readings (sign names) of a state index."""
+        return tuple(
+            alphabet[i] for (_, alphabet), i in zip(self.axes, np.unravel_index(state, self.shape), strict=True)
+        )
+
+
+def _self_object(interpretation: Interpretation) -> str:
+    found = sorted(str(row[0]) for row in interpretation.facts("self_object"))
+    if len(found) != 1:
+        raise LogicError(
+            "the agent's own object sign is not unique: exactly one object sign must be named \"@\""
+            + (f" (found {', '.join(found)})" if found else " (found none)")
+        )
+    return found[0]
+
+
+def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: Interpretation | None = None) -> Observer:
+    """The observer of ``agent`` in ``world``.
+
+    Raises
+    ------
+    LogicError
+        When a sensor cannot read something the world can show it (its
+        alphabet, from ``reads``, lacks that object sign).
+    """
+    from semiotics.inference import evaluate
+    from semiotics.mapping import alphabet
+
+    sign = model.agent(agent)
+    interpretation = interpretation or evaluate(model)
+    if sign.coordinates:
+        layout = make_layout(world, 1)
+        axes = (("x", tuple(str(x) for x in range(world.width))), ("y", tuple(str(y) for y in range(world.height))))
+        return Observer(agent, axes, layout, np.zeros(0, np.int64), np.zeros((0, 5), np.int64),
+                        np.array([world.height, 1], np.int64), True)
+    cells = [model.sign(s).cell or (0, 0) for s in sign.sensors]
+    reach = max((max(abs(dx), abs(dy)) for dx, dy in cells), default=1)
+    layout = make_layout(world, reach)
+    roles = {EMPTY: world.empty_sign, BORDER: world.border, INTERIOR: world.interior_sign,
+             FOOD: world.food_sign, AGENT: _self_object(interpretation)}
+    shown = {EMPTY, BORDER} | ({FOOD} if world.food else set()) | ({INTERIOR} if world.obstacles else set())
+    sensor_axes: list[tuple[str, tuple[str, ...]]] = []
+    lookup = np.full((len(cells), 5), -1, dtype=np.int64)
+    for k, (sensor, (dx, dy)) in enumerate(zip(sign.sensors, cells, strict=True)):
+        axis = alphabet(model, interpretation, sensor)
+        sensor_axes.append((sensor, axis.alphabet))
+        centre = (dx, dy) == (0, 0)
+        for code, role in roles.items():
+            if role in axis.alphabet:
+                lookup[k, code] = axis.alphabet.index(role)
+        if centre:
+            # The agent is on top of its own cell: whatever lies there, the centre shows the agent.
+            if lookup[k, AGENT] < 0:
+                raise LogicError(f"sensor '{sensor}' sees the agent's own cell but cannot read '{roles[AGENT]}'",
+                                 sign.sensor_position(sensor))
+            lookup[k, :] = lookup[k, AGENT]
+            continue
+        for code in sorted(shown):
+            if lookup[k, code] < 0:
+                raise LogicError(
+                    f"sensor '{sensor}' of '{agent}' cannot read '{roles[code]}' ({CODES[code]}), "
+                    f"which world '{world.name}' can show it",
+                    sign.sensor_position(sensor),
+                    f"it reads {', '.join(axis.alphabet)}; add reads({sensor}, {roles[code]}) or change the world's signs",
+                )
+    offsets = np.array([dy * layout.padded_width + dx for dx, dy in cells], dtype=np.int64)
+    shape = [len(a) for _, a in sensor_axes]
+    strides = np.array([math.prod(shape[k + 1:]) for k in range(len(shape))], dtype=np.int64)
+    return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False)

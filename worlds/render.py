@@ -1,0 +1,159 @@
+"""Pictures of a foraging world; kept apart from the dynamics.
+
+``render_text`` uses the paper's symbols (``@`` agent, ``F`` food, ``#``
+obstacle, ``0`` empty); ``rgb_array`` draws frames as numpy arrays;
+``world_png`` is a picture like the paper's Fig. 2 and ``state_png`` one like
+Fig. 3 (the cells an agent senses, with what it reads).
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+
+import numpy as np
+
+from worlds.grid import Layout
+from worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
+
+__all__ = ["render_text", "rgb_array", "world_png", "state_png", "animation_gif", "SYMBOLS", "COLOURS"]
+
+SYMBOLS = {EMPTY: "0", BORDER: "#", INTERIOR: "#", FOOD: "F"}
+COLOURS = {  # RGB, after the paper's figures
+    "empty": (70, 70, 70),
+    "obstacle": (200, 200, 200),
+    "food": (150, 20, 30),
+    "agent": (255, 105, 180),
+    "unsensed": (25, 25, 25),
+}
+_ANSI = {"@": "\x1b[95m@\x1b[0m", "F": "\x1b[31mF\x1b[0m", "#": "\x1b[37m#\x1b[0m", "0": "\x1b[90m0\x1b[0m"}
+
+
+def render_text(grid: np.ndarray, agent: int, layout: Layout, colour: bool = False, border: bool = True) -> str:
+    """The world as text, one row a line.
+
+    Examples
+    --------
+    >>> from semiotics.specs import WorldSpec
+    >>> from worlds.grid import generate, make_layout
+    >>> from worlds.rng import PyStream
+    >>> layout = make_layout(WorldSpec("w", 4, 2, food=2))
+    >>> g = generate(layout, PyStream(0))
+    >>> print(render_text(g.grid, g.agent, layout))
+    ######
+    #F00F#
+    #000@#
+    ######
+    """
+    m = layout.margin - 1 if border else layout.margin
+    rows = []
+    for y in range(m, layout.padded_height - m):
+        line = []
+        for x in range(m, layout.padded_width - m):
+            cell = y * layout.padded_width + x
+            symbol = "@" if cell == agent else SYMBOLS[int(grid[cell])]
+            line.append(_ANSI[symbol] if colour else symbol)
+        rows.append("".join(line))
+    return "\n".join(rows)
+
+
+def _disc(size: int, fraction: float) -> np.ndarray:
+    yy, xx = np.mgrid[0:size, 0:size]
+    c = (size - 1) / 2
+    return (xx - c) ** 2 + (yy - c) ** 2 <= (fraction * size / 2) ** 2
+
+
+def rgb_array(grid: np.ndarray, agent: int, layout: Layout, cell: int = 16) -> np.ndarray:
+    """An RGB frame (uint8, height x width x 3), the border included."""
+    m = layout.margin - 1
+    h, w = layout.padded_height - 2 * m, layout.padded_width - 2 * m
+    image = np.zeros((h * cell, w * cell, 3), dtype=np.uint8)
+    disc = _disc(cell, 0.8)
+    for y in range(h):
+        for x in range(w):
+            index = (y + m) * layout.padded_width + (x + m)
+            code = int(grid[index])
+            tile = image[y * cell:(y + 1) * cell, x * cell:(x + 1) * cell]
+            tile[:] = COLOURS["obstacle"] if code in (BORDER, INTERIOR) else COLOURS["empty"]
+            if code == FOOD:
+                tile[disc] = COLOURS["food"]
+            if index == agent:
+                tile[disc] = COLOURS["agent"]
+            tile[0, :] = tile[:, 0] = (40, 40, 40)
+    return image
+
+
+def _figure_png(image: np.ndarray, title: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 5 * image.shape[0] / image.shape[1] + 0.4))
+    ax.imshow(image, interpolation="nearest")
+    ax.set_title(title, fontsize=10)
+    ax.axis("off")
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=120)
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def world_png(grid: np.ndarray, agent: int, layout: Layout, title: str = "") -> bytes:
+    """A picture of the whole world (like the paper's Fig. 2), as PNG bytes."""
+    return _figure_png(rgb_array(grid, agent, layout, cell=24), title or "foraging world")
+
+
+def state_png(readings: Sequence[tuple[tuple[int, int], str]], title: str = "", cell: int = 48) -> bytes:
+    """A picture of one agent-space state (like the paper's Fig. 3).
+
+    ``readings`` gives each sensed cell (dx, dy) and the role it reads
+    (``agent``, ``food``, ``obstacle`` or ``empty``); cells in the 3x3 (or
+    larger) square that the agent does not sense are dark.
+    """
+    reach = max([1] + [max(abs(dx), abs(dy)) for (dx, dy), _ in readings])
+    size = 2 * reach + 1
+    image = np.zeros((size * cell, size * cell, 3), dtype=np.uint8)
+    image[:] = COLOURS["unsensed"]
+    disc = _disc(cell, 0.7)
+    for (dx, dy), role in readings:
+        x, y = dx + reach, dy + reach
+        tile = image[y * cell:(y + 1) * cell, x * cell:(x + 1) * cell]
+        tile[:] = COLOURS["obstacle"] if role == "obstacle" else COLOURS["empty"]
+        if role in ("food", "agent"):
+            tile[disc] = COLOURS[role]
+        tile[0, :] = tile[:, 0] = tile[-1, :] = tile[:, -1] = (255, 215, 0)  # sensed: outlined
+    return _figure_png(image, title or "agent-space state")
+
+
+def animation_gif(frames: list[np.ndarray], fps: int = 10) -> bytes:
+    """Frames as an animated GIF (matplotlib's Pillow writer)."""
+    import os
+    import tempfile
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    fig, ax = plt.subplots(figsize=(frames[0].shape[1] / 100, frames[0].shape[0] / 100), dpi=100)
+    fig.subplots_adjust(0, 0, 1, 1)
+    ax.axis("off")
+    shown = ax.imshow(frames[0], interpolation="nearest")
+
+    def update(i: int):  # type: ignore[no-untyped-def]
+        shown.set_data(frames[i])
+        return (shown,)
+
+    movie = FuncAnimation(fig, update, frames=len(frames), blit=True)
+    fd, path = tempfile.mkstemp(suffix=".gif")
+    os.close(fd)
+    try:
+        movie.save(path, writer=PillowWriter(fps=fps))
+        with open(path, "rb") as handle:
+            return handle.read()
+    finally:
+        plt.close(fig)
+        os.unlink(path)
