@@ -90,3 +90,187 @@ def _render(args: argparse.Namespace) -> int:
     else:
         _out(render_text(world.grid, world.agent, observer.layout, colour=sys.stdout.isatty()) + "\n")
     return 0
+
+
+# ---- run ---------------------------------------------------------------------------
+
+def _run_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", nargs="?", metavar="FILE", help="default: the paper's experiments (a copy of examples/paper.sign)")
+    p.add_argument("--experiment", action="append", metavar="NAME", help="run only these (repeatable; default: all)")
+    p.add_argument("--out", default="results", metavar="DIR", help="output directory (default: results)")
+    p.add_argument("--runs", type=int, metavar="N")
+    p.add_argument("--steps", type=int, metavar="N")
+    p.add_argument("--seed", type=int, metavar="N")
+    p.add_argument("--episode", type=int, metavar="N")
+    p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (results do not depend on it)")
+    p.add_argument("--resume", action="store_true", help="keep completed runs of an interrupted run and do the rest")
+    p.add_argument("--save-tables", action="store_true", help="also write the final tables to DIR/NAME/tables/")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary")
+
+
+class _Progress:
+    """A one-line progress bar on standard error, when it is a terminal."""
+
+    def __init__(self, name: str, steps_per_run: int, arms: int, enabled: bool) -> None:
+        import time
+
+        self.name, self.steps, self.arms, self.enabled = name, steps_per_run, arms, enabled
+        self.start = time.perf_counter()
+        self.first: int | None = None
+
+    def __call__(self, done: int, total: int) -> None:
+        import time
+
+        if self.first is None:
+            self.first = done
+        if not self.enabled:
+            return
+        elapsed = max(time.perf_counter() - self.start, 1e-9)
+        rate = (done - self.first) * self.steps * self.arms / elapsed
+        filled = int(30 * done / max(total, 1))
+        sys.stderr.write(f"\r{self.name:14} [{'#' * filled}{'.' * (30 - filled)}] {done}/{total} runs  "
+                         f"{rate / 1e6:6.2f}M steps/s")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _default_file() -> Path:
+    from importlib import resources
+
+    return Path(str(resources.files("semiotics").joinpath("data").joinpath("paper.sign")))
+
+
+@command("run", "run transfer experiments: curves.csv, metrics.json, curves.png, config.json per experiment", _run_args)
+def _run(args: argparse.Namespace) -> int:
+    from learning.experiment import ExperimentInterrupted, run_experiment
+    from semiotics.model import load
+
+    if args.jobs <= 0:
+        raise ConfigurationError("--jobs must be positive")
+    path = Path(args.file) if args.file else _default_file()
+    model = load(path)
+    names = args.experiment or [e.name for e in model.experiments]
+    if not names:
+        raise ConfigurationError(f"{path} has no experiment blocks")
+    for name in names:
+        model.experiment(name)  # every name checked before anything runs
+    overrides = {"runs": args.runs, "steps": args.steps, "seed": args.seed, "episode": args.episode}
+    show = not args.quiet and sys.stderr.isatty()
+    rows = []
+    for name in names:
+        spec = model.experiment(name)
+        steps = args.steps or spec.steps
+        arms = 2 + len(spec.compare) + (0 if spec.source.table is not None or spec.sources != "per-run" else 1)
+        try:
+            result = run_experiment(model, name, out=args.out, jobs=args.jobs, resume=args.resume,
+                                    save_tables=args.save_tables, progress=_Progress(name, steps, arms, show),
+                                    **overrides)
+        except ExperimentInterrupted as err:
+            sys.stderr.write("\n" + err.render() + "\n")
+            return 130
+        m = result.metrics["target_vs_baseline"]
+        rows.append((name, _ci(m["target"]["jumpstart"]), _ci(m["baseline"]["jumpstart"]),
+                     _ci(m["target"]["asymptote"]), _ci(m["baseline"]["asymptote"]),
+                     _ci(m["transfer_ratio"], 3), _ci(m["probability_of_improvement"], 2)))
+    if not args.quiet:
+        from semiotics.cli import table
+
+        _out(table(rows, ("experiment", "jumpstart target", "jumpstart baseline", "asymptote target",
+                          "asymptote baseline", "transfer ratio", "P(target > baseline)")))
+        _out(f"(means with 95% t intervals over runs; outputs in {args.out}/)\n")
+    return 0
+
+
+def _ci(summary: dict[str, float], digits: int = 1) -> str:
+    return f"{summary['mean']:.{digits}f} [{summary['ci_low']:.{digits}f}, {summary['ci_high']:.{digits}f}]"
+
+
+# ---- plot ----------------------------------------------------------------------------
+
+def _plot_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("dirs", nargs="+", metavar="DIR/NAME", help="experiment output directories")
+    p.add_argument("-o", "--output", metavar="OUT.png", help="default: DIR/NAME/curves.png for one directory")
+
+
+@command("plot", "redraw an experiment's curves from curves.csv, or overlay several experiments", _plot_args)
+def _plot(args: argparse.Namespace) -> int:
+    import json
+
+    from learning.plots import curves_png, overlay_png, read_curves_csv
+
+    loaded = []
+    for d in args.dirs:
+        directory = Path(d)
+        arms, curves = read_curves_csv(directory / "curves.csv")
+        title = directory.name
+        config_path = directory / "config.json"
+        if config_path.is_file():
+            try:
+                e = json.loads(config_path.read_text())["experiment"]
+                title = (f"{e['name']}: {e['source']['agent']} -> {e['target']['agent']}, transfer {e['transfer']}, "
+                         f"sources {e['sources']}\n{e['runs']} runs x {e['steps']:,} steps, episode {e['episode']}")
+            except (ValueError, KeyError, TypeError):
+                pass
+        loaded.append((directory.name, arms, curves, title))
+    if len(loaded) == 1:
+        name, arms, curves, title = loaded[0]
+        out = args.output or str(Path(args.dirs[0]) / "curves.png")
+        _write_output(out, curves_png(arms, curves, title))
+    else:
+        if not args.output:
+            raise ConfigurationError("overlaying several experiments needs -o OUT.png")
+        _write_output(args.output, overlay_png([(n, a, c) for n, a, c, _ in loaded],
+                                               " vs ".join(n for n, *_ in loaded)))
+    return 0
+
+
+# ---- transfer --------------------------------------------------------------------------
+
+def _transfer_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--source", required=True, metavar="AGENT")
+    p.add_argument("--target", required=True, metavar="AGENT")
+    p.add_argument("--table", required=True, metavar="IN.npz", help="the source's saved table")
+    p.add_argument("--method", choices=("average", "weighted"), default="average")
+    p.add_argument("--world", metavar="NAME", help="the world the agents see (default: the file's first)")
+    p.add_argument("--learner", metavar="NAME", help="initial values of unexperienced entries from this learner's init (default zeros)")
+    p.add_argument("--seed", type=int, default=0, help="seed of those initial values")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.npz")
+
+
+@command("transfer", "transfer a saved source table to a target agent (Eq. 5 or 6)", _transfer_args)
+def _transfer(args: argparse.Namespace) -> int:
+    from learning.tables import load_table, save_table
+    from learning.train import initial_tables
+    from learning.transfer import transfer
+    from semiotics.model import load
+    from worlds.rng import run_seeds
+
+    model = load(Path(args.file))
+    if not model.worlds and args.world is None:
+        raise ConfigurationError(f"{args.file} has no world block; the agents' alphabets need one")
+    world = model.world(args.world) if args.world else model.worlds[0]
+    from worlds.observe import build_observer
+
+    source_obs = build_observer(model, args.source, world)
+    target_obs = build_observer(model, args.target, world)
+    mapping = model.mapping(args.source, args.target)
+    table = load_table(args.table, source_obs)
+    qs = table.q if table.runs is not None else table.q[None]
+    cs = table.counts if table.runs is not None else table.counts[None]
+    shape = (*target_obs.shape, 5)
+    if args.learner:
+        init = initial_tables(model.learner(args.learner), target_obs.n_states, run_seeds(args.seed, len(qs)))
+        init = init.reshape(len(qs), *shape)
+    else:
+        init = np.zeros((len(qs), *shape))
+    out = np.stack([transfer(q, c, mapping, args.method, init[i]) for i, (q, c) in enumerate(zip(qs, cs, strict=True))])
+    counts = np.zeros(out.shape, dtype=np.int64)
+    if table.runs is None:
+        out, counts = out[0], counts[0]
+    save_table(args.output, out, counts, agent=args.target, sensors=target_obs.sensors,
+               alphabets=tuple(a for _, a in target_obs.axes),
+               extra={"transferred_from": str(args.table), "method": args.method, "source": args.source})
+    _out(f"{args.output}: {args.target} table {out.shape} from {args.source} ({args.method})\n")
+    return 0

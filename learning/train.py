@@ -24,7 +24,7 @@ from semiotics.specs import InitSpec, LearnerSpec, WorldSpec
 from worlds.grid import Generated, generate
 from worlds.objects import MOVES, N_ACTIONS
 from worlds.observe import Observer, build_observer
-from worlds.rng import PyStream
+from worlds.rng import PyStream, child
 
 if TYPE_CHECKING:
     from semiotics.model import Model
@@ -72,8 +72,10 @@ def _init_table(init: InitSpec, n_states: int, rng: np.random.Generator) -> np.n
 
 def initial_tables(learner: LearnerSpec, n_states: int, seeds: list[np.random.SeedSequence]) -> np.ndarray:
     """The learner's initial table for each run, shape (runs, n_states, n_actions)."""
-    return np.stack([_init_table(learner.init, n_states, np.random.default_rng(s.spawn(1)[0])) for s in seeds]) \
-        if seeds else np.zeros((0, n_states, N_ACTIONS))
+    if not seeds:
+        return np.zeros((0, n_states, N_ACTIONS))
+    # child(), not spawn(): the same seeds must always give the same tables.
+    return np.stack([_init_table(learner.init, n_states, np.random.default_rng(child(s, 0))) for s in seeds])
 
 
 def _stream_seed(seed: np.random.SeedSequence) -> int:
@@ -177,7 +179,7 @@ def train(
     world: WorldSpec | str,
     steps: int,
     runs: int = 1,
-    seed: int | np.random.SeedSequence = 0,
+    seed: int | np.random.SeedSequence | list[np.random.SeedSequence] = 0,
     initial_table: np.ndarray | None = None,
     *,
     episode: int = 1000,
@@ -196,7 +198,8 @@ def train(
     steps, runs, episode
         Steps per run, number of runs, and the bin size of the food curve.
     seed
-        An integer or a SeedSequence; run i uses the i-th spawned child.
+        An integer or a SeedSequence (run i uses its i-th spawned child), or
+        a list of one SeedSequence per run.
     initial_table
         A table of shape (*state_axes, n_actions) for every run, or
         (runs, *state_axes, n_actions); default: the learner's ``init``.
@@ -226,7 +229,12 @@ def train(
     obs = observer or build_observer(model, agent_name, world_spec)
     from worlds.rng import run_seeds
 
-    seeds = run_seeds(seed, runs)
+    if isinstance(seed, (list, tuple)):
+        if len(seed) != runs:
+            raise ConfigurationError(f"{len(seed)} seeds given for {runs} runs")
+        seeds = list(seed)
+    else:
+        seeds = run_seeds(seed, runs)
     if initial_table is None:
         q = initial_tables(learner_spec, obs.n_states, seeds)
     else:
@@ -251,7 +259,7 @@ def train(
                 if progress:
                     progress(done)
     shape = (runs, *obs.shape, N_ACTIONS)
-    return Result(agent_name, learner_spec, world_spec, steps, episode, int(seed) if not isinstance(seed, np.random.SeedSequence) else -1,
+    return Result(agent_name, learner_spec, world_spec, steps, episode, int(seed) if isinstance(seed, (int, np.integer)) else -1,
                   food, q.reshape(shape), counts.reshape(shape), obs.sensors, tuple(a for _, a in obs.axes))
 
 

@@ -59,3 +59,12 @@ def test_a_typeA_argmax_learner_improves_over_100k_steps(paper_model):
     curve = result.food.mean(axis=0)
     first, last = curve[:10].mean(), curve[-10:].mean()
     assert last > 1.5 * first, (first, last)
+
+
+def test_initial_tables_are_a_pure_function_of_the_seeds(paper_model):
+    from learning.train import initial_tables
+    from worlds.rng import run_seeds
+
+    seeds = run_seeds(3, 2)
+    first = initial_tables(paper_model.learner("greedy"), 81, seeds)
+    assert np.array_equal(first, initial_tables(paper_model.learner("greedy"), 81, seeds))

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MASK", "GOLDEN", "next_state", "mix", "uniform", "randint", "PyStream", "run_seeds"]
+__all__ = ["MASK", "GOLDEN", "next_state", "mix", "uniform", "randint", "PyStream", "run_seeds", "phase_seed", "child"]
 
 MASK = (1 << 64) - 1
 GOLDEN = 0x9E3779B97F4A7C15
@@ -70,5 +70,27 @@ class PyStream:
 
 def run_seeds(seed: int | np.random.SeedSequence, runs: int) -> list[np.random.SeedSequence]:
     """One independent SeedSequence per run, spawned from ``seed``."""
-    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    if isinstance(seed, np.random.SeedSequence):
+        # A copy: spawning mutates a SeedSequence, and this function must not.
+        root = np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key, pool_size=seed.pool_size)
+    else:
+        root = np.random.SeedSequence(seed)
     return list(root.spawn(runs))
+
+
+def child(seed: np.random.SeedSequence, index: int) -> np.random.SeedSequence:
+    """The ``index``-th child of ``seed``, without mutating it (unlike ``spawn``).
+
+    Examples
+    --------
+    >>> s = np.random.SeedSequence(1)
+    >>> child(s, 0).generate_state(1) == child(s, 0).generate_state(1)
+    array([ True])
+    """
+    return np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, index), pool_size=seed.pool_size)
+
+
+def phase_seed(seed: int, *path: int) -> np.random.SeedSequence:
+    """The seed of one phase of an experiment, e.g. ``phase_seed(4, 1)``: the
+    same (seed, path) always gives the same sequence."""
+    return np.random.SeedSequence(seed, spawn_key=tuple(path))

@@ -1,0 +1,389 @@
+"""Transfer experiments: source learns, transfer, target learns, baseline.
+
+For each run ``i`` of an experiment with seed ``S``:
+
+- the source (per-run sources) uses ``phase_seed(S, 0)``'s i-th child;
+  a shared source is run 0 of that phase, an aggregate the first K runs;
+- the target and the baseline both use ``phase_seed(S, 1)``'s i-th child: the
+  same world, the same initial table; the target's table is that initial
+  table with the transferred values written over every entry the source
+  experienced;
+- extra arms (``compare``) use ``phase_seed(S, 2 + j)``.
+
+Runs are computed in batches; each finished run is saved at once under
+``DIR/NAME/runs/`` (atomically), so an interrupted experiment keeps them and
+``resume=True`` completes the rest with results identical to an uninterrupted
+run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from grammar.errors import ConfigurationError, DataError, SemioticsError
+from learning.metrics import arm_metrics, compare_arms
+from learning.tables import load_table, save_table
+from learning.train import initial_tables, train
+from learning.transfer import aggregate, transfer
+from semiotics.files import atomic_write_bytes, atomic_write_text
+from semiotics.specs import ExperimentSpec
+from worlds.observe import build_observer
+from worlds.rng import phase_seed, run_seeds
+
+if TYPE_CHECKING:
+    from semiotics.model import Model
+
+__all__ = ["run_experiment", "ExperimentResult", "ExperimentInterrupted", "OVERRIDABLE"]
+
+#: Settings a caller (or the CLI) may override.
+OVERRIDABLE = ("runs", "steps", "seed", "episode")
+
+
+class ExperimentInterrupted(SemioticsError):
+    """Raised when an experiment is interrupted (Ctrl-C) after saving the
+    completed runs; ``resume=True`` completes it."""
+
+    def __init__(self, name: str, done: int, total: int, where: Path | None) -> None:
+        place = f" in {where}" if where is not None else ""
+        super().__init__(
+            f"experiment '{name}' interrupted: {done} of {total} runs completed and kept{place}",
+            None,
+            "run it again with --resume to complete the rest (results identical to an uninterrupted run)"
+            if where is not None else "give an output directory to keep completed runs",
+        )
+        self.done, self.total = done, total
+
+
+@dataclass(frozen=True, eq=False)
+class ExperimentResult:
+    """An experiment's curves and metrics.
+
+    ``curves[arm, run, episode]`` is food per episode; an arm with fewer runs
+    (a shared source) is padded with NaN.
+    """
+
+    spec: ExperimentSpec
+    arms: tuple[str, ...]
+    curves: np.ndarray
+    metrics: dict[str, Any]
+    config: dict[str, Any]
+    tables: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    def arm(self, name: str) -> np.ndarray:
+        """The curves of one arm, NaN-padded runs dropped: (runs, episodes)."""
+        data = self.curves[self.arms.index(name)]
+        return data[~np.isnan(data).all(axis=1)]
+
+
+def _resolve(model: Model, name: str, overrides: dict[str, Any]) -> ExperimentSpec:
+    spec = model.experiment(name)
+    unknown = set(overrides) - set(OVERRIDABLE)
+    if unknown:
+        raise ConfigurationError(f"cannot override {', '.join(sorted(unknown))}; overridable: {', '.join(OVERRIDABLE)}")
+    clean = {k: v for k, v in overrides.items() if v is not None}
+    for key, value in clean.items():
+        if not isinstance(value, (int, np.integer)) or value < (0 if key == "seed" else 1):
+            raise ConfigurationError(f"{key} must be {'>= 0' if key == 'seed' else 'positive'}, not {value!r}")
+    return replace(spec, **clean)
+
+
+def _file_hash(model: Model) -> str:
+    digest = hashlib.sha256()
+    for file in model.files:
+        try:
+            digest.update(Path(file).read_bytes())
+        except OSError:
+            digest.update(file.encode())
+    return digest.hexdigest()
+
+
+def _config(model: Model, spec: ExperimentSpec) -> dict[str, Any]:
+    import numba
+
+    from semiotics import __version__
+
+    def plain(obj: Any) -> Any:
+        data = asdict(obj)
+        data.pop("position", None)
+        return json.loads(json.dumps(data, default=str))
+
+    arms = [spec.source, spec.target, *spec.compare]
+    return {
+        "experiment": plain(spec),
+        "world": plain(model.world(spec.world)),
+        "learners": {arm.learner: plain(model.learner(arm.learner)) for arm in arms},
+        "seeds": {"seed": spec.seed, "source": [spec.seed, 0], "target_and_baseline": [spec.seed, 1],
+                  "compare": [[spec.seed, 2 + j] for j in range(len(spec.compare))]},
+        "files": list(model.files),
+        "file_sha256": _file_hash(model),
+        "versions": {"semiotics": __version__, "numpy": np.__version__, "numba": numba.__version__},
+    }
+
+
+def _arms(spec: ExperimentSpec) -> tuple[str, ...]:
+    extra = tuple(f"{arm.agent}_{arm.learner}" for arm in spec.compare)
+    source = () if spec.source.table is not None else ("source",)
+    return (*source, "target", "baseline", *extra)
+
+
+class _Plan:
+    """Everything fixed for the whole experiment: observers, mapping, seeds, sources."""
+
+    def __init__(self, model: Model, spec: ExperimentSpec, jobs: int) -> None:
+        self.model, self.spec, self.jobs = model, spec, jobs
+        world = model.world(spec.world)
+        self.world = world
+        self.source_obs = build_observer(model, spec.source.agent, world)
+        self.target_obs = build_observer(model, spec.target.agent, world)
+        self.mapping = model.mapping(spec.source.agent, spec.target.agent)
+        self.source_seeds = run_seeds(phase_seed(spec.seed, 0), max(spec.runs, spec.aggregate))
+        self.target_seeds = run_seeds(phase_seed(spec.seed, 1), spec.runs)
+        self.compare_seeds = [run_seeds(phase_seed(spec.seed, 2 + j), spec.runs) for j in range(len(spec.compare))]
+        self.target_init = model.learner(spec.target.learner)
+        self.shared: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # q, counts, curves
+
+    def fixed_source(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The source used by every run (shared, aggregate or from a file), or None."""
+        spec = self.spec
+        if self.shared is not None:
+            return self.shared
+        if spec.source.table is not None:
+            table = load_table(spec.source.table, self.source_obs)
+            if table.runs is not None and table.runs != spec.runs:
+                raise DataError(f"{spec.source.table} holds {table.runs} tables; experiment '{spec.name}' "
+                                f"has {spec.runs} runs (give one table, or one per run)")
+            self.shared = (table.q, table.counts, np.zeros((0, 0)))
+        elif spec.sources in ("shared", "aggregate"):
+            k = 1 if spec.sources == "shared" else spec.aggregate
+            result = train(self.model, spec.source.agent, spec.source.learner, self.world, spec.steps, k,
+                           self.source_seeds[:k], episode=spec.episode, jobs=self.jobs, observer=self.source_obs)
+            q, counts = aggregate(result.q, result.counts) if k > 1 else (result.q[0], result.counts[0])
+            self.shared = (q, counts, result.food.astype(np.float64))
+        return self.shared
+
+    def batch(self, a: int, b: int, keep_tables: bool) -> list[dict[str, np.ndarray]]:
+        """Run the runs a..b-1 of every arm."""
+        spec, n = self.spec, b - a
+        fixed = self.fixed_source()
+        out: list[dict[str, np.ndarray]] = [{} for _ in range(n)]
+        if fixed is None:
+            source = train(self.model, spec.source.agent, spec.source.learner, self.world, spec.steps, n,
+                           self.source_seeds[a:b], episode=spec.episode, jobs=self.jobs, observer=self.source_obs)
+            source_q, source_counts = source.q, source.counts
+            for i in range(n):
+                out[i]["curve_source"] = source.food[i].astype(np.float64)
+        else:
+            q, counts, _ = fixed
+            per_run = q.ndim == len(self.mapping.source_shape) + 2
+            source_q = q[a:b] if per_run else np.broadcast_to(q, (n, *q.shape))
+            source_counts = counts[a:b] if per_run else np.broadcast_to(counts, (n, *counts.shape))
+        seeds = self.target_seeds[a:b]
+        init = initial_tables(self.target_init, self.target_obs.n_states, seeds)
+        shape = (*self.target_obs.shape, 5)
+        start = np.stack([
+            transfer(source_q[i], source_counts[i], self.mapping, spec.transfer, init[i].reshape(shape))
+            for i in range(n)
+        ])
+        target = train(self.model, spec.target.agent, spec.target.learner, self.world, spec.steps, n, seeds,
+                       start, episode=spec.episode, jobs=self.jobs, observer=self.target_obs)
+        baseline = train(self.model, spec.target.agent, spec.target.learner, self.world, spec.steps, n, seeds,
+                         episode=spec.episode, jobs=self.jobs, observer=self.target_obs)
+        results = {"target": target, "baseline": baseline}
+        for j, arm in enumerate(spec.compare):
+            results[f"{arm.agent}_{arm.learner}"] = train(
+                self.model, arm.agent, arm.learner, self.world, spec.steps, n, self.compare_seeds[j][a:b],
+                episode=spec.episode, jobs=self.jobs)
+        for i in range(n):
+            for arm_name, result in results.items():
+                out[i][f"curve_{arm_name}"] = result.food[i].astype(np.float64)
+                if keep_tables:
+                    out[i][f"q_{arm_name}"] = result.q[i]
+                    out[i][f"counts_{arm_name}"] = result.counts[i]
+            if keep_tables and fixed is None:
+                out[i]["q_source"] = source_q[i]
+                out[i]["counts_source"] = source_counts[i]
+        return out
+
+
+def _save_run(path: Path, data: dict[str, np.ndarray]) -> None:
+    import io
+
+    buffer = io.BytesIO()
+    np.savez(buffer, **data)  # type: ignore[arg-type]
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def _load_run(path: Path) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            return {k: archive[k] for k in archive.files}
+    except (OSError, ValueError) as err:
+        raise DataError(f"{path}: damaged run file ({err}); delete it and resume") from None
+
+
+def _checkpoint_key(config: dict[str, Any], save_tables: bool) -> str:
+    return hashlib.sha256(json.dumps([config["experiment"], config["world"], config["learners"],
+                                      config["file_sha256"], save_tables], sort_keys=True).encode()).hexdigest()
+
+
+def run_experiment(
+    model: Model,
+    name: str,
+    *,
+    out: str | Path | None = None,
+    jobs: int = 1,
+    resume: bool = False,
+    save_tables: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    batch: int | None = None,
+    **overrides: Any,
+) -> ExperimentResult:
+    """Run one experiment of the model; optionally write its outputs to ``out/NAME``.
+
+    Parameters
+    ----------
+    model, name
+        The model and the experiment block's name.
+    out
+        A directory; ``out/NAME`` receives ``curves.csv``, ``metrics.json``,
+        ``curves.png``, ``config.json`` (and ``tables/`` with ``save_tables``);
+        completed runs are kept under ``out/NAME/runs/`` as they finish.
+    jobs
+        Worker processes (results do not depend on it).
+    resume
+        Keep the completed runs found in ``out/NAME/runs/`` and compute the rest.
+    progress
+        Called with (runs done, runs in all).
+    overrides
+        ``runs``, ``steps``, ``seed``, ``episode``.
+
+    Raises
+    ------
+    ExperimentInterrupted
+        On Ctrl-C, after keeping the completed runs.
+    """
+    spec = _resolve(model, name, overrides)
+    config = _config(model, spec)
+    arms = _arms(spec)
+    directory = Path(out) / spec.name if out is not None else None
+    runs_dir = directory / "runs" if directory is not None else None
+    key = _checkpoint_key(config, save_tables)
+    done: dict[int, dict[str, np.ndarray]] = {}
+    if runs_dir is not None:
+        stamp = runs_dir / "key.txt"
+        if resume and stamp.exists():
+            if stamp.read_text().strip() != key:
+                raise ConfigurationError(
+                    f"{runs_dir} holds runs made with other settings or another file; cannot resume",
+                    None, "rerun without --resume to start over")
+            for path in sorted(runs_dir.glob("run_*.npz")):
+                index = int(path.stem.split("_")[1])
+                if index < spec.runs:
+                    done[index] = _load_run(path)
+        elif runs_dir.exists():
+            shutil.rmtree(runs_dir)
+        runs_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(stamp, key + "\n")
+    plan = _Plan(model, spec, jobs)
+    size = batch or max(2 * jobs, 4)
+    todo = [i for i in range(spec.runs) if i not in done]
+    if progress:
+        progress(len(done), spec.runs)
+    try:
+        start = 0
+        while start < len(todo):
+            chunk = todo[start:start + size]
+            # Contiguous runs share a batch; a gap (from resuming) starts a new one.
+            chunk = [i for i in chunk if i - chunk[0] == chunk.index(i)]
+            results = plan.batch(chunk[0], chunk[-1] + 1, save_tables)
+            for i, data in zip(chunk, results, strict=True):
+                done[i] = data
+                if runs_dir is not None:
+                    _save_run(runs_dir / f"run_{i:05d}.npz", data)
+            start += len(chunk)
+            if progress:
+                progress(len(done), spec.runs)
+    except KeyboardInterrupt:
+        raise ExperimentInterrupted(spec.name, len(done), spec.runs, directory) from None
+    return _finish(model, spec, arms, plan, done, config, directory, save_tables)
+
+
+def _finish(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Plan,
+            done: dict[int, dict[str, np.ndarray]], config: dict[str, Any], directory: Path | None,
+            save_tables: bool) -> ExperimentResult:
+    if "source" in arms and spec.sources != "per-run":
+        plan.fixed_source()  # its curves (recomputed identically after a resume)
+    episodes = len(done[0]["curve_target"])
+    curves = np.full((len(arms), spec.runs, episodes), np.nan)
+    for a, arm in enumerate(arms):
+        if arm == "source" and plan.shared is not None:
+            shared_curves = plan.shared[2]
+            curves[a, : len(shared_curves)] = shared_curves
+            continue
+        for i in range(spec.runs):
+            curves[a, i] = done[i][f"curve_{arm}"]
+    result_arms = {arm: curves[i][~np.isnan(curves[i]).all(axis=1)] for i, arm in enumerate(arms)}
+    metrics: dict[str, Any] = {"target_vs_baseline": compare_arms(result_arms["target"], result_arms["baseline"])}
+    threshold = metrics["target_vs_baseline"]["threshold"]
+    for arm in arms:
+        if arm not in ("target", "baseline"):
+            metrics[arm] = {k: v.as_dict() for k, v in arm_metrics(result_arms[arm], threshold).items()}
+            if arm != "source":
+                metrics[f"{arm}_vs_baseline"] = compare_arms(result_arms[arm], result_arms["baseline"])
+    tables: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    if save_tables:
+        for arm in arms:
+            if f"q_{arm}" in done[0]:
+                tables[arm] = (np.stack([done[i][f"q_{arm}"] for i in range(spec.runs)]),
+                               np.stack([done[i][f"counts_{arm}"] for i in range(spec.runs)]))
+        if plan.shared is not None:
+            tables["source"] = (plan.shared[0], plan.shared[1])
+    result = ExperimentResult(spec, arms, curves, metrics, config, tables)
+    if directory is not None:
+        _write_outputs(model, result, directory, plan)
+    return result
+
+
+def curves_csv(result: ExperimentResult) -> str:
+    """``arm,run,episode,food`` rows (episodes 1-based)."""
+    lines = ["arm,run,episode,food"]
+    for a, arm in enumerate(result.arms):
+        data = result.curves[a]
+        for run in range(data.shape[0]):
+            if np.isnan(data[run]).all():
+                continue
+            lines.extend(f"{arm},{run},{e + 1},{int(v)}" for e, v in enumerate(data[run]))
+    return "\n".join(lines) + "\n"
+
+
+def _write_outputs(model: Model, result: ExperimentResult, directory: Path, plan: _Plan) -> None:
+    from learning.plots import curves_png
+
+    directory.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(directory / "curves.csv", curves_csv(result))
+    atomic_write_text(directory / "metrics.json", json.dumps(result.metrics, indent=2, sort_keys=True) + "\n")
+    atomic_write_text(directory / "config.json", json.dumps(result.config, indent=2, sort_keys=True) + "\n")
+    atomic_write_bytes(directory / "curves.png", curves_png(result.arms, result.curves, title_of(result)))
+    for arm, (q, counts) in result.tables.items():
+        agent = result.spec.source.agent if arm == "source" else result.spec.target.agent
+        obs = plan.source_obs if arm == "source" else plan.target_obs
+        if arm not in ("source", "target", "baseline"):
+            continue
+        save_table(directory / "tables" / f"{arm}.npz", q, counts, agent=agent, sensors=obs.sensors,
+                   alphabets=tuple(a for _, a in obs.axes), extra={"experiment": result.spec.name, "arm": arm})
+
+
+def title_of(result: ExperimentResult) -> str:
+    """The plot title: the experiment's name and settings."""
+    s = result.spec
+    sources = f"aggregate {s.aggregate}" if s.sources == "aggregate" else s.sources
+    return (f"{s.name}: {s.source.agent} with {s.source.learner} -> {s.target.agent} with {s.target.learner}, "
+            f"transfer {s.transfer}, sources {sources}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")
