@@ -274,3 +274,44 @@ def _transfer(args: argparse.Namespace) -> int:
                extra={"transferred_from": str(args.table), "method": args.method, "source": args.source})
     _out(f"{args.output}: {args.target} table {out.shape} from {args.source} ({args.method})\n")
     return 0
+
+
+# ---- report --------------------------------------------------------------------------
+
+def _report_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("dirs", nargs="+", metavar="DIR/NAME", help="experiment output directories")
+    p.add_argument("--format", choices=("markdown", "text"), default="markdown")
+
+
+_REPORT_ROWS = (("jumpstart", "jumpstart (food, 1st episode)"), ("asymptote", "asymptote (last 10%)"),
+                ("total", "total food"), ("time_to_threshold", "time to threshold (episodes)"))
+
+
+@command("report", "metric tables (mean, 95% t and bootstrap intervals, IQM) from experiments' metrics.json", _report_args)
+def _report(args: argparse.Namespace) -> int:
+    import json
+
+    from semiotics.cli import table
+
+    for d in args.dirs:
+        path = Path(d) / "metrics.json"
+        try:
+            metrics = json.loads(path.read_text())["target_vs_baseline"]
+        except (OSError, ValueError, KeyError) as err:
+            raise ConfigurationError(f"cannot read {path}: {err}") from None
+
+        def cell(s: dict[str, float], digits: int = 1) -> str:
+            return (f"{s['mean']:.{digits}f} [{s['ci_low']:.{digits}f}, {s['ci_high']:.{digits}f}] "
+                    f"(boot [{s['boot_low']:.{digits}f}, {s['boot_high']:.{digits}f}], IQM {s['iqm']:.{digits}f})")
+
+        rows = [(label, cell(metrics["target"][key]), cell(metrics["baseline"][key])) for key, label in _REPORT_ROWS]
+        rows.append(("transfer ratio", cell(metrics["transfer_ratio"], 3), ""))
+        rows.append(("P(target run beats baseline run)", cell(metrics["probability_of_improvement"], 2), ""))
+        name = Path(d).name
+        if args.format == "markdown":
+            _out(f"**{name}** (threshold {metrics['threshold']:.1f} food/episode)\n\n"
+                 "| metric | target | baseline |\n|---|---|---|\n")
+            _out("".join(f"| {a} | {b} | {c} |\n" for a, b, c in rows) + "\n")
+        else:
+            _out(f"{name}\n" + table(rows, ("metric", "target", "baseline")) + "\n")
+    return 0

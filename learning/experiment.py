@@ -322,7 +322,8 @@ def _finish(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Pl
     if "source" in arms and spec.sources != "per-run":
         plan.fixed_source()  # its curves (recomputed identically after a resume)
     episodes = len(done[0]["curve_target"])
-    curves = np.full((len(arms), spec.runs, episodes), np.nan)
+    source_runs = len(plan.shared[2]) if "source" in arms and plan.shared is not None else 0
+    curves = np.full((len(arms), max(spec.runs, source_runs), episodes), np.nan)
     for a, arm in enumerate(arms):
         if arm == "source" and plan.shared is not None:
             shared_curves = plan.shared[2]

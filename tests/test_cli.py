@@ -21,7 +21,7 @@ def test_check_prints_a_summary_per_file(capsys):
     code, out, err = run(capsys, "check", str(PAPER))
     assert code == 0 and err == ""
     assert out == (f"{PAPER}: ok: 16 signs, 9 sensors, 3 agents, 76 facts, 1 rules, 2 queries, "
-                   "1 worlds, 2 learners, 1 experiments\n")
+                   "1 worlds, 2 learners, 5 experiments\n")
 
 
 def test_check_reports_every_error_and_exits_1(capsys, tmp_path):
@@ -38,7 +38,7 @@ def test_check_reports_every_error_and_exits_1(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("fmt", ["graphml", "gexf", "json", "dot", "png"])
-def test_graph_writes_each_format(capsys, tmp_path, fmt):
+def test_graph_writes_each_format(capsys, tmp_path, fmt, paper_model):
     out_file = tmp_path / f"net.{fmt}"
     code, _, err = run(capsys, "graph", str(PAPER), "-o", str(out_file))
     assert code == 0, err
@@ -46,9 +46,9 @@ def test_graph_writes_each_format(capsys, tmp_path, fmt):
     if fmt == "png":
         assert data.startswith(b"\x89PNG")
     elif fmt == "graphml":
-        assert nx.read_graphml(out_file).number_of_nodes() == 25
+        assert nx.read_graphml(out_file).number_of_nodes() == paper_model.network.number_of_nodes() == 29
     elif fmt == "gexf":
-        assert nx.read_gexf(out_file).number_of_nodes() == 25
+        assert nx.read_gexf(out_file).number_of_nodes() == paper_model.network.number_of_nodes()
     else:
         assert len(data) > 100
 

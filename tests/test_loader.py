@@ -140,4 +140,4 @@ def test_paper_blocks_read_with_the_paper_defaults(paper_model):
     world = paper_model.world("paper")
     assert (world.width, world.height, world.food, world.border) == (15, 15, 100, "obstacle")
     fig4 = paper_model.experiment("fig4")
-    assert (fig4.source.agent, fig4.target.agent, fig4.steps, fig4.runs, fig4.seed) == ("typeA", "typeB", 100000, 10, 4)
+    assert (fig4.source.agent, fig4.target.agent, fig4.steps, fig4.runs, fig4.seed) == ("typeA", "typeB", 300000, 30, 4)

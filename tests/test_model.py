@@ -35,7 +35,7 @@ def test_lookups_suggest_the_closest_name(paper_model):
 def test_summary_counts(paper_model):
     assert paper_model.summary() == {
         "signs": 16, "sensors": 9, "agents": 3, "facts": 76, "rules": 1, "queries": 2,
-        "worlds": 1, "learners": 2, "experiments": 1,
+        "worlds": 1, "learners": 2, "experiments": 5,
     }
 
 

@@ -13,7 +13,7 @@ def test_paper_sample_parses_into_statements_of_each_kind():
     assert kinds.count("SignDecl") == 16
     assert kinds.count("Clause") == 3
     assert kinds.count("Query") == 2
-    assert kinds.count("Block") == 4
+    assert kinds.count("Block") == 8
 
 
 def test_positions_are_one_based_and_point_at_the_statement():
