@@ -32,7 +32,7 @@ from grammar.errors import ConfigurationError, DataError, SemioticsError
 from learning.metrics import arm_metrics, compare_arms
 from learning.tables import load_table, save_table
 from learning.train import initial_tables, train
-from learning.transfer import aggregate, transfer
+from learning.transfer import aggregate, symmetrize, transfer
 from semiotics.files import atomic_write_bytes, atomic_write_text
 from semiotics.specs import ExperimentSpec
 from worlds.observe import build_observer
@@ -139,11 +139,16 @@ class _Plan:
 
     def __init__(self, model: Model, spec: ExperimentSpec, jobs: int) -> None:
         self.model, self.spec, self.jobs = model, spec, jobs
+        self.pool: Any = None  # one process pool for every train() call of the experiment
         world = model.world(spec.world)
         self.world = world
         self.source_obs = build_observer(model, spec.source.agent, world)
         self.target_obs = build_observer(model, spec.target.agent, world)
-        self.mapping = model.mapping(spec.source.agent, spec.target.agent)
+        self.mapping = model.mapping(spec.source.agent, spec.target.agent, mapping=spec.mapping,
+                                     unmatched=spec.unmatched, actions=spec.actions)
+        from semiotics.symmetry import symmetry_images
+
+        self.images = [(i.axes, i.actions) for i in symmetry_images(model, spec.source.agent, spec.symmetry)]
         self.source_seeds = run_seeds(phase_seed(spec.seed, 0), max(spec.runs, spec.aggregate))
         self.target_seeds = run_seeds(phase_seed(spec.seed, 1), spec.runs)
         self.compare_seeds = [run_seeds(phase_seed(spec.seed, 2 + j), spec.runs) for j in range(len(spec.compare))]
@@ -164,7 +169,7 @@ class _Plan:
         elif spec.sources in ("shared", "aggregate"):
             k = 1 if spec.sources == "shared" else spec.aggregate
             result = train(self.model, spec.source.agent, spec.source.learner, self.world, spec.steps, k,
-                           self.source_seeds[:k], episode=spec.episode, jobs=self.jobs, observer=self.source_obs)
+                           self.source_seeds[:k], episode=spec.episode, jobs=self.jobs, observer=self.source_obs, executor=self.pool)
             q, counts = aggregate(result.q, result.counts) if k > 1 else (result.q[0], result.counts[0])
             self.shared = (q, counts, result.food.astype(np.float64))
         return self.shared
@@ -176,7 +181,7 @@ class _Plan:
         out: list[dict[str, np.ndarray]] = [{} for _ in range(n)]
         if fixed is None:
             source = train(self.model, spec.source.agent, spec.source.learner, self.world, spec.steps, n,
-                           self.source_seeds[a:b], episode=spec.episode, jobs=self.jobs, observer=self.source_obs)
+                           self.source_seeds[a:b], episode=spec.episode, jobs=self.jobs, observer=self.source_obs, executor=self.pool)
             source_q, source_counts = source.q, source.counts
             for i in range(n):
                 out[i]["curve_source"] = source.food[i].astype(np.float64)
@@ -188,19 +193,22 @@ class _Plan:
         seeds = self.target_seeds[a:b]
         init = initial_tables(self.target_init, self.target_obs.n_states, seeds)
         shape = (*self.target_obs.shape, 5)
-        start = np.stack([
-            transfer(source_q[i], source_counts[i], self.mapping, spec.transfer, init[i].reshape(shape))
-            for i in range(n)
-        ])
+        starts = []
+        for i in range(n):
+            q_i, c_i = source_q[i], source_counts[i]
+            if self.images:  # pool the experience with its symmetric images
+                q_i, c_i = symmetrize(q_i, c_i, self.images)
+            starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape)))
+        start = np.stack(starts)
         target = train(self.model, spec.target.agent, spec.target.learner, self.world, spec.steps, n, seeds,
-                       start, episode=spec.episode, jobs=self.jobs, observer=self.target_obs)
+                       start, episode=spec.episode, jobs=self.jobs, observer=self.target_obs, executor=self.pool)
         baseline = train(self.model, spec.target.agent, spec.target.learner, self.world, spec.steps, n, seeds,
-                         episode=spec.episode, jobs=self.jobs, observer=self.target_obs)
+                         episode=spec.episode, jobs=self.jobs, observer=self.target_obs, executor=self.pool)
         results = {"target": target, "baseline": baseline}
         for j, arm in enumerate(spec.compare):
             results[f"{arm.agent}_{arm.learner}"] = train(
                 self.model, arm.agent, arm.learner, self.world, spec.steps, n, self.compare_seeds[j][a:b],
-                episode=spec.episode, jobs=self.jobs)
+                episode=spec.episode, jobs=self.jobs, executor=self.pool)
         for i in range(n):
             for arm_name, result in results.items():
                 out[i][f"curve_{arm_name}"] = result.food[i].astype(np.float64)
@@ -293,7 +301,22 @@ def run_experiment(
         runs_dir.mkdir(parents=True, exist_ok=True)
         atomic_write_text(stamp, key + "\n")
     plan = _Plan(model, spec, jobs)
-    size = batch or max(2 * jobs, 4)
+    size = batch or max(4 * jobs, 8)
+    if jobs > 1:
+        from learning.train import process_pool
+
+        plan.pool = process_pool(jobs)
+    try:
+        return _run_batches(model, spec, arms, plan, done, config, directory, runs_dir, size, save_tables, progress)
+    finally:
+        if plan.pool is not None:
+            plan.pool.shutdown(cancel_futures=True)
+
+
+def _run_batches(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Plan,
+                 done: dict[int, dict[str, np.ndarray]], config: dict[str, Any], directory: Path | None,
+                 runs_dir: Path | None, size: int, save_tables: bool,
+                 progress: Callable[[int, int], None] | None) -> ExperimentResult:
     todo = [i for i in range(spec.runs) if i not in done]
     if progress:
         progress(len(done), spec.runs)
@@ -386,5 +409,8 @@ def title_of(result: ExperimentResult) -> str:
     """The plot title: the experiment's name and settings."""
     s = result.spec
     sources = f"aggregate {s.aggregate}" if s.sources == "aggregate" else s.sources
+    extra = "".join(f", {k} {v}" for k, v in (("mapping", s.mapping), ("unmatched", s.unmatched),
+                                              ("symmetry", s.symmetry), ("actions", s.actions))
+                    if v != {"mapping": "by_name", "unmatched": "error", "symmetry": "none", "actions": "by_name"}[k])
     return (f"{s.name}: {s.source.agent} with {s.source.learner} -> {s.target.agent} with {s.target.learner}, "
-            f"transfer {s.transfer}, sources {sources}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")
+            f"transfer {s.transfer}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")

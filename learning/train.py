@@ -29,7 +29,7 @@ from worlds.rng import PyStream, child
 if TYPE_CHECKING:
     from semiotics.model import Model
 
-__all__ = ["train", "Result", "initial_tables", "prepare_runs", "Setup"]
+__all__ = ["train", "Result", "initial_tables", "prepare_runs", "Setup", "process_pool"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,6 +153,11 @@ def _context() -> Any:
     return multiprocessing.get_context("spawn")  # pragma: no cover
 
 
+def process_pool(jobs: int) -> ProcessPoolExecutor:
+    """A pool of ``jobs`` worker processes for repeated ``train`` calls."""
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=_context())
+
+
 def _chunks(n: int, jobs: int) -> list[tuple[int, int]]:
     jobs = max(1, min(jobs, n))
     bounds = np.linspace(0, n, jobs + 1).astype(int)
@@ -186,6 +191,7 @@ def train(
     jobs: int = 1,
     observer: Observer | None = None,
     progress: Callable[[int], None] | None = None,
+    executor: ProcessPoolExecutor | None = None,
 ) -> Result:
     """Train ``runs`` independent learners of ``agent`` for ``steps`` steps each.
 
@@ -207,6 +213,8 @@ def train(
         Worker processes; any value gives bit-identical results.
     progress
         Called with the number of runs finished so far.
+    executor
+        A process pool to use instead of starting one (for repeated calls).
 
     Returns
     -------
@@ -252,12 +260,16 @@ def train(
         payloads = [(Setup(obs, learner_spec, setup.worlds[a:b], setup.states[a:b]), q[a:b].copy(), steps, episode)
                     for a, b in chunks]
         done = 0
-        with ProcessPoolExecutor(max_workers=len(chunks), mp_context=_context()) as pool:
+        pool = executor or ProcessPoolExecutor(max_workers=len(chunks), mp_context=_context())
+        try:
             for (a, b), (q_part, c_part, f_part) in zip(chunks, pool.map(_worker, payloads), strict=True):
                 q[a:b], counts[a:b], food[a:b] = q_part, c_part, f_part
                 done += b - a
                 if progress:
                     progress(done)
+        finally:
+            if executor is None:
+                pool.shutdown()
     shape = (runs, *obs.shape, N_ACTIONS)
     return Result(agent_name, learner_spec, world_spec, steps, episode, int(seed) if isinstance(seed, (int, np.integer)) else -1,
                   food, q.reshape(shape), counts.reshape(shape), obs.sensors, tuple(a for _, a in obs.axes))

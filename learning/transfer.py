@@ -6,9 +6,15 @@ source states ``s_t`` generates, counting only entries the source experienced
 ``sum c Q / sum c``. A target entry with no experienced source entry keeps its
 initial value.
 
-The source table is transposed so that the axes matched to target axes come
-first, in target order, then the action axis, then the free source axes, which
-are flattened and reduced over: no Python loop over states.
+The mapping may be more general than the paper's (see :mod:`semiotics.mapping`):
+each matched axis has a relation between target and source readings, a target
+axis may have no source partner (its readings are broadcast), and actions
+correspond through a relation. The weights of a target entry factorise over
+the axes, so both sums are one ``numpy.einsum`` contraction: no Python loop
+over states.
+
+:func:`symmetrize` pools a source's experience with its symmetric images
+(rotations, reflections) before a transfer.
 """
 
 from __future__ import annotations
@@ -19,17 +25,44 @@ from grammar.errors import ConfigurationError, DataError
 from semiotics.mapping import Mapping
 from worlds.objects import N_ACTIONS
 
-__all__ = ["transfer", "aggregate", "METHODS"]
+__all__ = ["transfer", "aggregate", "symmetrize", "image_of", "METHODS"]
 
 METHODS = ("average", "weighted")
 
 
-def _grouped(table: np.ndarray, mapping: Mapping) -> np.ndarray:
-    """Source table as (*target_shape, n_actions, n_generated)."""
+def _letters(n: int, offset: int) -> list[str]:
+    alphabet = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+    if offset + n > len(alphabet):
+        raise ConfigurationError(f"agents with {n} sensors are too many for one contraction")
+    return list(alphabet[offset:offset + n])
+
+
+def _contract(source: np.ndarray, mapping: Mapping) -> np.ndarray:
+    """Sum over source states and actions of source[s, a] * W(t, s) * A(a_t, a).
+
+    W factorises over axes: the reading relation of each matched axis, and 1
+    for the free source axes (summed over). Unmatched target axes are broadcast.
+    """
     k = len(mapping.source_axes)
-    order = (*mapping.target_to_source, k, *mapping.free_source_axes)
-    moved = np.transpose(table, order)
-    return moved.reshape((*mapping.target_shape, table.shape[-1], -1))
+    src = _letters(k, 0)
+    tgt = _letters(len(mapping.target_axes), k)
+    act_s, act_t = _letters(2, k + len(mapping.target_axes))
+    operands: list[np.ndarray] = [source]
+    subscripts = ["".join(src) + act_s]
+    out = []
+    for t, s in enumerate(mapping.target_to_source):
+        if s is None:
+            continue
+        operands.append(mapping.value_map(t).astype(np.float64))
+        subscripts.append(tgt[t] + src[s])
+        out.append(tgt[t])
+    operands.append(mapping.action_map.astype(np.float64))
+    subscripts.append(act_t + act_s)
+    spec = ",".join(subscripts) + "->" + "".join(out) + act_t
+    reduced = np.einsum(spec, *operands, optimize=True)
+    for t in mapping.unmatched_target_axes:
+        reduced = np.expand_dims(reduced, t)
+    return np.broadcast_to(reduced, (*mapping.target_shape, N_ACTIONS))
 
 
 def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = "average",
@@ -67,14 +100,12 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
     base = np.zeros(target_shape) if initial is None else np.asarray(initial, dtype=np.float64)
     if base.shape != target_shape:
         raise DataError(f"the initial table of {mapping.target} must have shape {target_shape}, not {base.shape}")
-    values = _grouped(np.asarray(q, dtype=np.float64), mapping)
-    visits = _grouped(np.asarray(counts), mapping)
     if method == "average":
-        weight = (visits > 0).astype(np.float64)
+        weight = (np.asarray(counts) > 0).astype(np.float64)
     else:
-        weight = visits.astype(np.float64)
-    total = weight.sum(axis=-1)
-    summed = (values * weight).sum(axis=-1)
+        weight = np.asarray(counts, dtype=np.float64)
+    summed = _contract(np.asarray(q, dtype=np.float64) * weight, mapping)
+    total = _contract(weight, mapping)
     out = base.copy()
     seen = total > 0
     out[seen] = summed[seen] / total[seen]
@@ -91,3 +122,35 @@ def aggregate(q: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray
     mean = q.mean(axis=0)
     out = np.where(total > 0, weighted / np.maximum(total, 1), mean)
     return out, total
+
+
+def image_of(table: np.ndarray, axis_image: tuple[int, ...], action_image: tuple[int, ...]) -> np.ndarray:
+    """A table seen through a symmetry: the value of (s, a) moves to (g s, g a).
+
+    ``axis_image[i]`` is the axis that sensor axis i's cell is mapped to,
+    ``action_image[a]`` the action that action a is mapped to.
+    """
+    order = [0] * len(axis_image)
+    for i, j in enumerate(axis_image):
+        order[j] = i
+    moved = np.transpose(table, (*order, len(axis_image)))
+    inverse = [0] * len(action_image)
+    for a, b in enumerate(action_image):
+        inverse[b] = a
+    return moved[..., inverse]
+
+
+def symmetrize(q: np.ndarray, counts: np.ndarray,
+               images: list[tuple[tuple[int, ...], tuple[int, ...]]]) -> tuple[np.ndarray, np.ndarray]:
+    """Pool a source table with its symmetric images (count-weighted, see :func:`aggregate`).
+
+    Examples
+    --------
+    >>> q = np.arange(10.0).reshape(2, 5); c = np.ones((2, 5), int)
+    >>> pooled, total = symmetrize(q, c, [((0,), (0, 1, 2, 3, 4)), ((0,), (1, 0, 2, 3, 4))])
+    >>> pooled[0, :2].tolist(), total[0, :2].tolist()
+    ([0.5, 0.5], [2, 2])
+    """
+    qs = np.stack([image_of(q, axes, actions) for axes, actions in images])
+    cs = np.stack([image_of(counts, axes, actions) for axes, actions in images])
+    return aggregate(qs, cs)

@@ -95,15 +95,29 @@ def _generates_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--state", metavar="READINGS", help='a target state, e.g. "@,F,0,0,0" (labels or sign names)')
     p.add_argument("--count", action="store_true", help="print how many source states (for every target state without --state)")
     p.add_argument("--limit", type=int, metavar="N", help="print at most N source states")
+    _mapping_options(p)
+
+
+def _mapping_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mapping", default="by_name", metavar="KIND",
+                   help="by_name (default), by_cell, or the name of a 4-ary correspondence relation")
+    p.add_argument("--unmatched", choices=("error", "broadcast"), default="error",
+                   help="a target sensor with no source partner: an error (default), or broadcast")
+    p.add_argument("--actions", choices=("by_name", "by_move"), default="by_name")
+
+
+def _mapping_of(args: argparse.Namespace) -> Any:
+    from semiotics.model import load
+
+    return load(Path(args.file)).mapping(args.source, args.target, mapping=args.mapping,
+                                         unmatched=args.unmatched, actions=args.actions)
 
 
 @command("generates", "list the source states a target state generates (s_b ⊆ s_a)", _generates_args)
 def _generates(args: argparse.Namespace) -> int:
-    from semiotics.model import load
-
     if args.limit is not None and args.limit < 0:
         raise ConfigurationError("--limit must be >= 0")
-    mapping = load(Path(args.file)).mapping(args.source, args.target)
+    mapping = _mapping_of(args)
     if args.state is None:
         if not args.count:
             raise ConfigurationError("give --state READINGS, or --count for every target state")
@@ -121,4 +135,39 @@ def _generates(args: argparse.Namespace) -> int:
             break
         sys.stdout.write(",".join(mapping.labels(state)) + "\n")
         shown += 1
+    return 0
+
+
+def _map_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--source", required=True, metavar="AGENT")
+    p.add_argument("--target", required=True, metavar="AGENT")
+    p.add_argument("--explain", action="store_true", help="print the proof of each correspondence")
+    _mapping_options(p)
+
+
+@command("mapping", "print the axis-by-axis mapping between two agents, and the proofs that derived it", _map_args)
+def _mapping(args: argparse.Namespace) -> int:
+    from semiotics.inference import evaluate
+    from semiotics.model import load
+
+    model = load(Path(args.file))
+    interpretation = evaluate(model)
+    mapping = model.mapping(args.source, args.target, interpretation=interpretation, mapping=args.mapping,
+                            unmatched=args.unmatched, actions=args.actions)
+    _out(mapping.describe() + "\n")
+    if args.explain:
+        for k, axis in enumerate(mapping.target_axes):
+            partner = mapping.target_to_source[k]
+            if partner is None:
+                continue
+            source = mapping.source_axes[partner].sensor
+            fact = f"{mapping.relation}({args.target}, {axis.sensor}, {args.source}, {source})"
+            _out("\n" + interpretation.explain(fact).render() + "\n")
+            matrix = mapping.value_map(k)
+            for i, reading in enumerate(axis.alphabet):
+                for j in matrix[i].nonzero()[0]:
+                    other = mapping.source_axes[partner].alphabet[j]
+                    if other != reading:
+                        _out(interpretation.explain(f"reading_corresponds({reading}, {other})").render() + "\n")
     return 0

@@ -137,6 +137,8 @@ def _key(row: Row, positions: tuple[int, ...]) -> Key:
 
 def _getter(parts: list[tuple[bool, Any]], scalar: bool) -> Callable[[Row], Any]:
     """A function row -> key; parts are (from_row, index_or_constant)."""
+    if not parts:  # a propositional atom: its only tuple is ()
+        return lambda row: ()
     if all(from_row for from_row, _ in parts):
         indexes = [i for _, i in parts]
         if scalar and len(indexes) == 1:

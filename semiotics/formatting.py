@@ -77,6 +77,10 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
         f"episode {exp.episode}",
         f"seed {exp.seed}",
         f"sources {sources}",
+        f"mapping {exp.mapping}",
+        f"unmatched {exp.unmatched}",
+        f"symmetry {exp.symmetry}",
+        f"actions {exp.actions}",
     ]
     return lines
 

@@ -370,6 +370,11 @@ def _note(literal: Negation | Comparison, variables: dict[str, int], row: tuple[
     return f"{text}  holds"
 
 
+def _fact_of(clause: Clause) -> Fact:
+    return Fact(clause.head.predicate, tuple(a.value for a in clause.head.args if isinstance(a, Const)),
+                clause.head.position)
+
+
 def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), facts: tuple[Fact, ...] = (),
              provenance: bool = True, use_prelude: bool = True) -> Interpretation:
     """Evaluate the prelude and the model's rules over the model's facts.
@@ -403,8 +408,9 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
       path(b, c)  by rule path(?x, ?y) :- edge(?x, ?y).  [<string>:1:25]
         edge(b, c)  fact  [<string>:1:13]
     """
-    rules: list[Clause] = list(prelude()) if use_prelude else []
-    all_facts: list[Fact] = []
+    base = prelude() if use_prelude else ()
+    rules: list[Clause] = [c for c in base if not c.is_fact]
+    all_facts: list[Fact] = [_fact_of(c) for c in base if c.is_fact]
     queries: list[Atom] = []
     if model is not None:
         rules.extend(model.rules)
@@ -412,11 +418,7 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
         queries.extend(q.atom for q in model.queries)
     rules.extend(c for c in clauses if not c.is_fact)
     all_facts.extend(facts)
-    for clause in clauses:
-        if clause.is_fact:
-            all_facts.append(Fact(clause.head.predicate,
-                                  tuple(a.value for a in clause.head.args if isinstance(a, Const)),
-                                  clause.head.position))
+    all_facts.extend(_fact_of(c) for c in clauses if c.is_fact)
     arities = check_arities(rules, ((f.predicate, len(f.args), f.position) for f in all_facts), queries)
     program = compile_program(rules)
     db = Database()

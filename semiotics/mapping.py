@@ -17,17 +17,20 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from grammar.errors import ConfigurationError, LogicError
 from grammar.syntax import Text
+from semiotics.specs import MOVES, N_ACTIONS
 
 if TYPE_CHECKING:
     from semiotics.inference import Interpretation
     from semiotics.model import Model
 
-__all__ = ["Axis", "Mapping", "build_mapping", "alphabet"]
+__all__ = ["Axis", "Mapping", "build_mapping", "alphabet", "action_indexes", "relation_name", "RELATIONS"]
 
 
 @dataclass(frozen=True)
@@ -43,7 +46,7 @@ class Axis:
         return len(self.alphabet)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Mapping:
     """How the states of a target agent generate states of a source agent.
 
@@ -54,9 +57,19 @@ class Mapping:
     source_axes, target_axes
         The sensors of each agent in percept order, with their alphabets.
     target_to_source
-        For each target axis, the index of its source axis.
+        For each target axis, the index of its source axis, or None for a
+        target sensor with no partner (allowed with ``unmatched="broadcast"``:
+        the target's value does not depend on that sensor).
     source_to_target
         For each source axis, the index of its target axis, or None when it is free.
+    value_maps
+        For each matched target axis, a boolean matrix (target readings x
+        source readings): which source readings a target reading generates
+        (``reading_corresponds``); None for an unmatched axis.
+    action_map
+        Boolean (target actions x source actions), from ``action_corresponds``.
+    relation
+        The correspondence relation the sensors were matched with.
 
     Examples
     --------
@@ -74,8 +87,11 @@ class Mapping:
     target: str
     source_axes: tuple[Axis, ...]
     target_axes: tuple[Axis, ...]
-    target_to_source: tuple[int, ...]
+    target_to_source: tuple[int | None, ...]
     source_to_target: tuple[int | None, ...]
+    value_maps: tuple[np.ndarray | None, ...] = ()
+    action_map: np.ndarray = field(default_factory=lambda: np.eye(N_ACTIONS, dtype=bool))
+    relation: str = "corresponds"
 
     # ---- shapes ------------------------------------------------------------
     @property
@@ -128,17 +144,41 @@ class Mapping:
 
     def generates(self, target_state: Sequence[Any] | str) -> Iterator[tuple[str, ...]]:
         """The source states a target state generates, in C order of the source table."""
+        for source_index in itertools.product(*self._choices(target_state)):
+            yield tuple(a.alphabet[i] for a, i in zip(self.source_axes, source_index, strict=True))
+
+    def _choices(self, target_state: Sequence[Any] | str) -> list[Sequence[int]]:
         index = self.target_index(target_state)
         choices: list[Sequence[int]] = []
         for axis, partner in zip(self.source_axes, self.source_to_target, strict=True):
-            choices.append(range(axis.size) if partner is None else (index[partner],))
-        for source_index in itertools.product(*choices):
-            yield tuple(a.alphabet[i] for a, i in zip(self.source_axes, source_index, strict=True))
+            if partner is None:
+                choices.append(range(axis.size))
+            else:
+                matrix = self.value_map(partner)
+                choices.append(tuple(int(i) for i in np.flatnonzero(matrix[index[partner]])))
+        return choices
+
+    def value_map(self, target_axis: int) -> np.ndarray:
+        """The reading relation of a matched target axis (identity when not given)."""
+        if self.value_maps and self.value_maps[target_axis] is not None:
+            return self.value_maps[target_axis]  # type: ignore[return-value]
+        return np.eye(self.target_axes[target_axis].size, dtype=bool)
 
     def count(self, target_state: Sequence[Any] | str) -> int:
         """How many source states ``target_state`` generates, without enumerating."""
-        self.target_index(target_state)
-        return math.prod(self.source_axes[i].size for i in self.free_source_axes)
+        return math.prod(len(c) for c in self._choices(target_state))
+
+    @property
+    def unmatched_target_axes(self) -> tuple[int, ...]:
+        """Target axes with no source partner (their readings are broadcast)."""
+        return tuple(k for k, s in enumerate(self.target_to_source) if s is None)
+
+    @property
+    def is_plain(self) -> bool:
+        """True for the paper's case: every target axis matched, readings equal, actions equal."""
+        return (not self.unmatched_target_axes and np.array_equal(self.action_map, np.eye(N_ACTIONS, dtype=bool))
+                and all(np.array_equal(self.value_map(k), np.eye(self.target_axes[k].size, dtype=bool))
+                        for k in range(len(self.target_axes))))
 
     def labels(self, state: Sequence[str], agent: str = "source") -> tuple[str, ...]:
         """A state written with the paper's labels (``@``, ``F``, ``#``, ``0``)."""
@@ -151,9 +191,33 @@ class Mapping:
 
         ``numpy.transpose(source_table_without_action_axis, perm)`` then has the
         target's shape followed by the free axes, so a reduction over the
-        trailing free axes gives a target-shaped table.
+        trailing free axes gives a target-shaped table. Only for a plain mapping.
         """
-        return tuple(self.target_to_source) + self.free_source_axes
+        if self.unmatched_target_axes:
+            raise LogicError("a mapping with unmatched target sensors has no source permutation")
+        return tuple(int(s) for s in self.target_to_source if s is not None) + self.free_source_axes
+
+    def describe(self) -> str:
+        """Axis by axis, in words (``semiotics mapping``)."""
+        lines = [f"mapping {self.source} -> {self.target} by {self.relation}: "
+                 f"{self.target_size} target states, {self.source_size} source states"]
+        for k, axis in enumerate(self.target_axes):
+            partner = self.target_to_source[k]
+            if partner is None:
+                lines.append(f"  target {axis.sensor}: no source sensor (broadcast over {', '.join(axis.labels)})")
+                continue
+            source = self.source_axes[partner]
+            matrix = self.value_map(k)
+            pairs = []
+            for i, label in enumerate(axis.labels):
+                generated = [source.labels[j] for j in np.flatnonzero(matrix[i])]
+                pairs.append(f"{label}->{'|'.join(generated) if generated else '(none)'}")
+            lines.append(f"  target {axis.sensor} <- source {source.sensor}: {', '.join(pairs)}")
+        free = [self.source_axes[j].sensor for j in self.free_source_axes]
+        lines.append(f"  free source sensors (averaged over): {', '.join(free) if free else 'none'}")
+        if not np.array_equal(self.action_map, np.eye(N_ACTIONS, dtype=bool)):
+            lines.append(f"  actions: {self.action_map.astype(int).tolist()}")
+        return "\n".join(lines)
 
 
 def alphabet(model: Model, interpretation: Interpretation, sensor: str) -> Axis:
@@ -174,20 +238,91 @@ def alphabet(model: Model, interpretation: Interpretation, sensor: str) -> Axis:
     return Axis(sensor, tuple(names), tuple(labels))
 
 
-def build_mapping(model: Model, source: str, target: str, interpretation: Interpretation | None = None) -> Mapping:
-    """Derive the mapping from ``corresponds`` and ``reads``.
+RELATIONS = {"by_name": "corresponds", "by_cell": "corresponds_by_cell"}
+ACTION_RELATIONS = {"by_name": "action_corresponds", "by_move": "action_corresponds_by_move"}
+
+
+def relation_name(mapping: str, table: dict[str, str] = RELATIONS) -> str:
+    """The relation a mapping kind stands for (a kind, or a relation's own name)."""
+    return table.get(mapping, mapping)
+
+
+def action_indexes(interpretation: Interpretation) -> dict[str, int]:
+    """Each action sign's index on the table's action axis (the index of its move).
 
     Raises
     ------
     LogicError
-        When a target sensor has no source partner (the paper requires the
-        target's description to be a subset of the source's), or two, or when
-        matched sensors read different alphabets.
+        When the actions are not exactly the world's five moves.
+    """
+    found: dict[str, tuple[int, int]] = {}
+    for name, dx, dy in interpretation.facts("action"):
+        found[str(name)] = (int(dx), int(dy))
+    moves = sorted(found.values())
+    if len(found) != N_ACTIONS or sorted(MOVES) != moves:
+        listed = ", ".join(f"{n} move({dx}, {dy})" for n, (dx, dy) in sorted(found.items()))
+        raise LogicError(
+            f"the actions must be exactly the five moves left, right, up, down and stay; found: {listed or 'none'}",
+            None,
+            "declare one action sign per move, e.g. sign west { action move(-1, 0) }",
+        )
+    return {name: MOVES.index(move) for name, move in found.items()}
+
+
+def _action_map(interpretation: Interpretation, relation: str) -> np.ndarray:
+    index = action_indexes(interpretation)
+    matrix = np.zeros((N_ACTIONS, N_ACTIONS), dtype=bool)
+    for target, source in interpretation.facts(relation):
+        if str(target) in index and str(source) in index:
+            matrix[index[str(target)], index[str(source)]] = True
+    missing = [name for name, i in index.items() if not matrix[i].any()]
+    if missing:
+        raise LogicError(f"action {missing[0]} has no corresponding source action under {relation}")
+    return matrix
+
+
+def _value_map(interpretation: Interpretation, target: Axis, source: Axis, where: Any) -> np.ndarray:
+    holds = {(str(t), str(s)) for t, s in interpretation.facts("reading_corresponds")}
+    matrix = np.array([[(tv, sv) in holds for sv in source.alphabet] for tv in target.alphabet], dtype=bool)
+    for i, row in enumerate(matrix):
+        if not row.any():
+            raise LogicError(
+                f"target reading '{target.alphabet[i]}' of sensor {target.sensor} generates no reading of "
+                f"source sensor {source.sensor} ({', '.join(source.alphabet)})",
+                where,
+                "relate them with is_a facts or reading_corresponds rules",
+            )
+    return matrix
+
+
+def build_mapping(model: Model, source: str, target: str, interpretation: Interpretation | None = None, *,
+                  mapping: str = "by_name", unmatched: str = "error", actions: str = "by_name") -> Mapping:
+    """Derive the mapping from the correspondence rules.
+
+    Parameters
+    ----------
+    mapping
+        ``by_name`` (the paper: the same sensor sign), ``by_cell`` (sensors
+        looking at the same cell), or the name of a 4-ary relation of the file.
+    unmatched
+        ``error`` (the paper's subset requirement) or ``broadcast`` (a target
+        sensor with no partner: the target's value is the source's value for
+        the matched part).
+    actions
+        ``by_name`` or ``by_move`` (``action_corresponds`` relations).
+
+    Raises
+    ------
+    LogicError
+        When a target sensor has no source partner (and ``unmatched`` is
+        ``error``), or two, or a target reading generates no source reading.
     SignReferenceError
-        When either name is not an agent.
+        When either name is not an agent, or the relation is unknown.
     """
     from semiotics.inference import evaluate
 
+    if unmatched not in ("error", "broadcast"):
+        raise ConfigurationError(f"unmatched must be error or broadcast, not '{unmatched}'")
     source_sign, target_sign = model.agent(source), model.agent(target)
     for sign in (source_sign, target_sign):
         if sign.coordinates:
@@ -196,40 +331,46 @@ def build_mapping(model: Model, source: str, target: str, interpretation: Interp
                 sign.position,
             )
     interpretation = interpretation or evaluate(model)
-    pairs = interpretation.query(f"corresponds({target}, ?t, {source}, ?s)")
+    relation = relation_name(mapping)
+    pairs = interpretation.query(f"{relation}({target}, ?t, {source}, ?s)")
     partners: dict[str, list[str]] = {}
     for pair in pairs:
         partners.setdefault(str(pair["t"]), []).append(str(pair["s"]))
     source_axes = tuple(alphabet(model, interpretation, s) for s in source_sign.sensors)
     target_axes = tuple(alphabet(model, interpretation, s) for s in target_sign.sensors)
-    target_to_source: list[int] = []
+    target_to_source: list[int | None] = []
+    value_maps: list[np.ndarray | None] = []
     for axis in target_axes:
-        found = [s for s in partners.get(axis.sensor, []) if s in source_sign.sensors]
+        where = target_sign.sensor_position(axis.sensor)
+        found = sorted({s for s in partners.get(axis.sensor, []) if s in source_sign.sensors})
         if not found:
+            if unmatched == "broadcast":
+                target_to_source.append(None)
+                value_maps.append(None)
+                continue
             raise LogicError(
                 f"target sensor '{axis.sensor}' of '{target}' has no corresponding sensor in '{source}'",
-                target_sign.sensor_position(axis.sensor),
+                where,
                 f"the paper's transfer needs the target's sensors to be a subset of the source's; "
-                f"'{source}' has {', '.join(source_sign.sensors)}",
+                f"'{source}' has {', '.join(source_sign.sensors)} (or set 'unmatched broadcast')",
             )
         if len(found) > 1:
             raise LogicError(
                 f"target sensor '{axis.sensor}' of '{target}' corresponds to several sensors of "
-                f"'{source}': {', '.join(sorted(found))}",
-                target_sign.sensor_position(axis.sensor),
+                f"'{source}': {', '.join(found)}",
+                where,
             )
         index = source_sign.sensors.index(found[0])
-        if source_axes[index].alphabet != axis.alphabet:
-            raise LogicError(
-                f"sensors '{axis.sensor}' and '{found[0]}' correspond but read different objects "
-                f"({', '.join(axis.alphabet)} vs {', '.join(source_axes[index].alphabet)})",
-                target_sign.sensor_position(axis.sensor),
-            )
         target_to_source.append(index)
-    if len(set(target_to_source)) != len(target_to_source):
+        value_maps.append(_value_map(interpretation, axis, source_axes[index], where))
+    matched = [s for s in target_to_source if s is not None]
+    if len(set(matched)) != len(matched):
         raise LogicError(f"two sensors of '{target}' correspond to one sensor of '{source}'",
                          target_sign.position)
     source_to_target: list[int | None] = [None] * len(source_axes)
     for t, s in enumerate(target_to_source):
-        source_to_target[s] = t
-    return Mapping(source, target, source_axes, target_axes, tuple(target_to_source), tuple(source_to_target))
+        if s is not None:
+            source_to_target[s] = t
+    return Mapping(source, target, source_axes, target_axes, tuple(target_to_source), tuple(source_to_target),
+                   tuple(value_maps), _action_map(interpretation, relation_name(actions, ACTION_RELATIONS)),
+                   relation)

@@ -139,7 +139,8 @@ class Model:
         }
 
     def mapping(self, source: str, target: str, **options: Any) -> Mapping:
-        """The correspondence between two agents' states (see :mod:`semiotics.mapping`)."""
+        """The correspondence between two agents' states (see :func:`semiotics.mapping.build_mapping`
+        for the options ``mapping``, ``unmatched`` and ``actions``)."""
         from semiotics.mapping import build_mapping
 
         return build_mapping(self, source, target, **options)

@@ -262,6 +262,10 @@ EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "episode": lambda s: {"episode": _positive(s)},
     "seed": lambda s: {"seed": _non_negative(s)},
     "sources": _sources,
+    "mapping": lambda s: {"mapping": _single_word(s, "by_name, by_cell or a relation's name")},
+    "unmatched": lambda s: {"unmatched": _choice(s, ("error", "broadcast"))},
+    "symmetry": lambda s: {"symmetry": _choice(s, ("none", "rotations", "reflections", "dihedral"))},
+    "actions": lambda s: {"actions": _choice(s, ("by_name", "by_move"))},
 }
 
 _REPEATABLE = {"compare"}

@@ -19,7 +19,16 @@ __all__ = [
     "ArmSpec",
     "ExperimentSpec",
     "SIGN_KINDS",
+    "MOVES",
+    "ACTION_NAMES",
+    "N_ACTIONS",
 ]
+
+#: The paper's actions, the same for every agent, as (dx, dy) moves in table
+#: order: 0 left, 1 right, 2 up, 3 down, 4 stay (y grows downwards).
+MOVES: tuple[tuple[int, int], ...] = ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))
+ACTION_NAMES = ("left", "right", "up", "down", "stay")
+N_ACTIONS = len(MOVES)
 
 #: Kinds of sign, decided by the sign's fields.
 SIGN_KINDS = ("object", "sensor", "agent", "action")
@@ -177,7 +186,11 @@ class ExperimentSpec:
     The source learns ``steps``, its table is transferred with ``transfer``,
     the target learns ``steps`` in a fresh world, and a baseline (the target
     agent without transfer) learns ``steps``; averaged over ``runs``, food
-    counted per ``episode`` steps.
+    counted per ``episode`` steps. ``mapping`` (``by_name``, ``by_cell`` or a
+    relation's name), ``unmatched`` (``error`` or ``broadcast``), ``symmetry``
+    (``none``, ``rotations``, ``reflections``, ``dihedral``) and ``actions``
+    (``by_name`` or ``by_move``) choose how the source's states and actions
+    correspond to the target's.
     """
 
     name: str
@@ -192,4 +205,8 @@ class ExperimentSpec:
     sources: str = "per-run"
     aggregate: int = 1
     compare: tuple[ArmSpec, ...] = ()
+    mapping: str = "by_name"
+    unmatched: str = "error"
+    symmetry: str = "none"
+    actions: str = "by_name"
     position: Position | None = field(default=None, compare=False, repr=False)

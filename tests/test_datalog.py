@@ -152,7 +152,7 @@ def test_comparisons_across_types_are_false_but_equality_works():
 
 
 def test_negation_in_a_cycle_is_rejected_with_the_cycle_and_positions():
-    text = "p(a).\nwin(?x) :- move(?x, ?y), not win(?y).\nmove(a, b)."
+    text = "p(a).\nwin(?x) :- jump(?x, ?y), not win(?y).\njump(a, b)."
     with pytest.raises(LogicError) as info:
         evaluate(load(text, name="g.sign"))
     report = info.value.render()
@@ -202,3 +202,13 @@ def test_vars_and_const_objects_are_the_syntax_types():
     (rule,) = rules_of("p(?x) :- q(?x), ?x != 1, not r(?x).")
     assert isinstance(rule.head.args[0], Var)
     assert isinstance(rule.body[1], Comparison) and isinstance(rule.body[2], Negation)
+
+
+def test_propositional_atoms_in_heads_and_under_not():
+    model = load("p(a). p(b). q(b). some_q :- q(?x). lonely(?x) :- p(?x), not q(?x). "
+                 "quiet :- p(?x), not some_q. loud :- some_q.")
+    result = evaluate(model, use_prelude=False)
+    assert result.facts("some_q") == {()} and result.facts("loud") == {()}
+    assert result.facts("quiet") == set()
+    assert result.query("lonely(?x)") == [{"x": "a"}]
+    assert result.query("loud") == [{}]

@@ -17,7 +17,5 @@ AGENT = 4  # never stored in the grid: only what the centre of the agent's cell 
 #: Code -> what it is.
 CODES = {EMPTY: "empty", BORDER: "border obstacle", INTERIOR: "interior obstacle", FOOD: "food", AGENT: "agent"}
 
-#: The paper's actions, the same for every agent: 0 left, 1 right, 2 up, 3 down, 4 stay (y grows downwards).
-MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))
-ACTION_NAMES = ("left", "right", "up", "down", "stay")
-N_ACTIONS = len(MOVES)
+# The actions are the sign model's (semiotics.specs): 0 left, 1 right, 2 up, 3 down, 4 stay.
+from semiotics.specs import ACTION_NAMES, MOVES, N_ACTIONS  # noqa: E402

@@ -98,6 +98,19 @@ def _self_object(interpretation: Interpretation) -> str:
     return found[0]
 
 
+def _readable(role: str, alphabet: tuple[str, ...], parents: dict[str, list[str]]) -> str | None:
+    """What a sensor reports for ``role``: the role itself when it can read it,
+    else its closest ancestor (``is_a``, breadth first) that it can read."""
+    frontier, seen = [role], {role}
+    while frontier:
+        for name in frontier:
+            if name in alphabet:
+                return name
+        frontier = [p for name in frontier for p in sorted(parents.get(name, [])) if p not in seen]
+        seen.update(frontier)
+    return None
+
+
 def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: Interpretation | None = None) -> Observer:
     """The observer of ``agent`` in ``world``.
 
@@ -122,6 +135,9 @@ def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: I
     layout = make_layout(world, reach)
     roles = {EMPTY: world.empty_sign, BORDER: world.border, INTERIOR: world.interior_sign,
              FOOD: world.food_sign, AGENT: _self_object(interpretation)}
+    parents: dict[str, list[str]] = {}
+    for child, parent in interpretation.facts("is_a"):
+        parents.setdefault(str(child), []).append(str(parent))
     shown = {EMPTY, BORDER} | ({FOOD} if world.food else set()) | ({INTERIOR} if world.obstacles else set())
     sensor_axes: list[tuple[str, tuple[str, ...]]] = []
     lookup = np.full((len(cells), 5), -1, dtype=np.int64)
@@ -130,8 +146,9 @@ def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: I
         sensor_axes.append((sensor, axis.alphabet))
         centre = (dx, dy) == (0, 0)
         for code, role in roles.items():
-            if role in axis.alphabet:
-                lookup[k, code] = axis.alphabet.index(role)
+            readable = _readable(role, axis.alphabet, parents)
+            if readable is not None:
+                lookup[k, code] = axis.alphabet.index(readable)
         if centre:
             # The agent is on top of its own cell: whatever lies there, the centre shows the agent.
             if lookup[k, AGENT] < 0:
