@@ -105,12 +105,13 @@ def run_batch(q: np.ndarray, counts: np.ndarray, grids: np.ndarray, free: np.nda
               strides: np.ndarray, coordinates: bool, pw: int, margin: int, height: int,
               moves: np.ndarray, policy: int, epsilon: float, temperature: float, alpha: float,
               gamma: float, sarsa: bool, steps: int, episode: int, food: np.ndarray,
-              trace_positions: np.ndarray, trace_rewards: np.ndarray) -> None:
+              trace_positions: np.ndarray, trace_rewards: np.ndarray, arrival: int) -> None:
     """Run every run for ``steps`` steps, in place.
 
     Shapes: q, counts (R, S, A); grids (R, G) int8; free (R, F) with n_free (R,);
     agents, state (R,); food (R, n_episodes). trace arrays are (R, steps) to
-    record positions and rewards, or (R, 0) not to.
+    record positions and rewards, or (R, 0) not to. ``arrival`` is added to the
+    state index at a step that arrives on food (Observer.arrival_bonus).
     """
     runs = q.shape[0]
     record = trace_positions.shape[1] > 0
@@ -140,7 +141,7 @@ def run_batch(q: np.ndarray, counts: np.ndarray, grids: np.ndarray, free: np.nda
                     if grid[cell] == EMPTY and cell != agent:
                         grid[cell] = FOOD
                         break
-            s2 = _observe(grid, agent, offsets, lookup, strides, coordinates, pw, margin, height)
+            s2 = _observe(grid, agent, offsets, lookup, strides, coordinates, pw, margin, height) + reward * arrival
             if sarsa:
                 a2 = _choose(q, r, s2, policy, epsilon, temperature, state, weights)
                 value = q[r, s2, a2]

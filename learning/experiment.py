@@ -198,7 +198,7 @@ class _Plan:
             q_i, c_i = source_q[i], source_counts[i]
             if self.images:  # pool the experience with its symmetric images
                 q_i, c_i = symmetrize(q_i, c_i, self.images)
-            starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape)))
+            starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting))
         start = np.stack(starts)
         target = train(self.model, spec.target.agent, spec.target.learner, self.world, spec.steps, n, seeds,
                        start, episode=spec.episode, jobs=self.jobs, observer=self.target_obs, executor=self.pool)
@@ -410,7 +410,9 @@ def title_of(result: ExperimentResult) -> str:
     s = result.spec
     sources = f"aggregate {s.aggregate}" if s.sources == "aggregate" else s.sources
     extra = "".join(f", {k} {v}" for k, v in (("mapping", s.mapping), ("unmatched", s.unmatched),
-                                              ("symmetry", s.symmetry), ("actions", s.actions))
-                    if v != {"mapping": "by_name", "unmatched": "error", "symmetry": "none", "actions": "by_name"}[k])
+                                              ("symmetry", s.symmetry), ("actions", s.actions),
+                                              ("counting", s.counting))
+                    if v != {"mapping": "by_name", "unmatched": "error", "symmetry": "none", "actions": "by_name",
+                             "counting": "visited"}[k])
     return (f"{s.name}: {s.source.agent} with {s.source.learner} -> {s.target.agent} with {s.target.learner}, "
             f"transfer {s.transfer}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")

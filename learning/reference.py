@@ -84,7 +84,7 @@ def run_reference(
         if not sarsa:
             a = choose_action(q[s], learner, stream)
         r = world.step(a)
-        s2 = observer.index(world.grid, world.agent)
+        s2 = observer.index(world.grid, world.agent) + r * observer.arrival_bonus
         if sarsa:
             a2 = choose_action(q[s2], learner, stream)
             target = r + learner.gamma * float(q[s2, a2])

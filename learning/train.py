@@ -125,7 +125,7 @@ def _engine_args(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, ep
     return (q, counts, grids, free, n_free, agents, setup.states.copy(), obs.offsets, obs.lookup, obs.strides,
             obs.coordinates, layout.padded_width, layout.margin, layout.height, moves, policy,
             float(learner.epsilon), float(learner.temperature), float(learner.alpha), float(learner.gamma),
-            learner.update == "sarsa", steps, episode, food, positions, rewards)
+            learner.update == "sarsa", steps, episode, food, positions, rewards, int(obs.arrival_bonus))
 
 
 def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,

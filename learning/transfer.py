@@ -66,7 +66,7 @@ def _contract(source: np.ndarray, mapping: Mapping) -> np.ndarray:
 
 
 def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = "average",
-             initial: np.ndarray | None = None) -> np.ndarray:
+             initial: np.ndarray | None = None, counting: str = "visited") -> np.ndarray:
     """The target's initial table from a source table and its visit counts.
 
     Parameters
@@ -80,6 +80,9 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
     initial
         The target's initial table (shape (*target_shape, n_actions)); entries
         with no experienced source entry keep it. Default zeros.
+    counting
+        Which source entries Eq. 5 averages: ``visited`` (visit count > 0, the
+        default) or ``nonzero`` (Q value != 0, the paper's words read literally).
 
     Examples
     --------
@@ -100,8 +103,11 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
     base = np.zeros(target_shape) if initial is None else np.asarray(initial, dtype=np.float64)
     if base.shape != target_shape:
         raise DataError(f"the initial table of {mapping.target} must have shape {target_shape}, not {base.shape}")
+    if counting not in ("visited", "nonzero"):
+        raise ConfigurationError(f"unknown counting '{counting}'", None, "counting: visited, nonzero")
     if method == "average":
-        weight = (np.asarray(counts) > 0).astype(np.float64)
+        mask = np.asarray(counts) > 0 if counting == "visited" else np.asarray(q) != 0
+        weight = mask.astype(np.float64)
     else:
         weight = np.asarray(counts, dtype=np.float64)
     summed = _contract(np.asarray(q, dtype=np.float64) * weight, mapping)

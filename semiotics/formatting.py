@@ -81,6 +81,7 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
         f"unmatched {exp.unmatched}",
         f"symmetry {exp.symmetry}",
         f"actions {exp.actions}",
+        f"counting {exp.counting}",
     ]
     return lines
 

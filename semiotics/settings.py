@@ -266,6 +266,7 @@ EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "unmatched": lambda s: {"unmatched": _choice(s, ("error", "broadcast"))},
     "symmetry": lambda s: {"symmetry": _choice(s, ("none", "rotations", "reflections", "dihedral"))},
     "actions": lambda s: {"actions": _choice(s, ("by_name", "by_move"))},
+    "counting": lambda s: {"counting": _choice(s, ("visited", "nonzero"))},
 }
 
 _REPEATABLE = {"compare"}

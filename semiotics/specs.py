@@ -209,4 +209,5 @@ class ExperimentSpec:
     unmatched: str = "error"
     symmetry: str = "none"
     actions: str = "by_name"
+    counting: str = "visited"
     position: Position | None = field(default=None, compare=False, repr=False)

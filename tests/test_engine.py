@@ -59,3 +59,26 @@ def test_ties_are_broken_at_random_in_both():
     assert trace.positions == out["positions"][0].tolist()
     first_state_actions = np.nonzero(counts[0].sum(axis=0))[0]
     assert len(first_state_actions) > 1  # all-zero rows: several actions were tried
+
+
+CONTENTS = load(PAPER.read_text() + "\ncentre_shows_contents.\n")
+
+
+@pytest.mark.parametrize("policy", ["argmax", "softmax"])
+def test_centre_showing_contents_is_identical_in_both_and_reads_food_on_arrival(policy):
+    learner = CONTENTS.learner("greedy" if policy == "argmax" else "boltz")
+    observer = build_observer(CONTENTS, "typeB", CONTENTS.world("paper"))
+    assert observer.axes[0][1] == ("food", "empty") and observer.shape == (2, 3, 3, 3, 3)
+    assert observer.arrival_bonus == -81  # food is reading 0, empty 1, stride 81
+    seeds = run_seeds(31, 1)
+    setup = prepare_runs(observer, learner, seeds)
+    q0 = initial_tables(learner, observer.n_states, seeds)
+    q, counts = q0.copy(), np.zeros(q0.shape, dtype=np.int64)
+    out = run_engine(setup, q, counts, 2000, 500, record=True)
+    stream = PyStream(int(setup.states[0]))
+    q_ref, c_ref = q0[0].copy(), np.zeros(q0[0].shape, dtype=np.int64)
+    trace = run_reference(ForagingWorld(observer.layout, stream, setup.worlds[0]), observer, learner, q_ref, c_ref, 2000, 500)
+    assert trace.rewards == out["rewards"][0].tolist() and np.array_equal(q_ref, q[0])
+    # states whose centre reads food are visited exactly as often as food was eaten (minus a last step)
+    food_state_visits = int(c_ref.reshape(2, -1, 5)[0].sum())
+    assert abs(food_state_visits - sum(trace.rewards)) <= 1 and sum(trace.rewards) > 0

@@ -69,3 +69,16 @@ def test_aggregate_weights_by_counts():
     c = np.array([[1, 0], [3, 0]])
     mean, total = aggregate(q, c)
     assert mean.tolist() == [2.5, 6.0] and total.tolist() == [4, 0]
+
+
+def test_counting_nonzero_values_matches_brute_force(paper_model):
+    m = paper_model.mapping("typeA", "typeB")
+    rng = np.random.default_rng(9)
+    q = rng.normal(size=m.source_shape + (5,)) * (rng.random(m.source_shape + (5,)) < 0.5)
+    counts = rng.integers(0, 3, size=q.shape)
+    initial = np.zeros(m.target_shape + (5,))
+    got = transfer(q, counts, m, "average", initial, counting="nonzero")
+    # brute force: "nonzero" means Q != 0, whatever the visits
+    want = brute_force(q, (q != 0).astype(int), m, "average", initial)
+    np.testing.assert_allclose(got, want, atol=1e-12)
+    assert not np.allclose(got, transfer(q, counts, m, "average", initial))

@@ -46,6 +46,9 @@ class Observer:
         C-order strides of the state index.
     coordinates
         True for a problem-space agent.
+    arrival_bonus
+        Added to the state index at the step the agent arrives on food (a
+        centre sensor that shows the cell's contents reads food then, not empty).
     """
 
     agent: str
@@ -55,6 +58,7 @@ class Observer:
     lookup: np.ndarray
     strides: np.ndarray
     coordinates: bool
+    arrival_bonus: int = 0
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -140,6 +144,8 @@ def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: I
         parents.setdefault(str(child), []).append(str(parent))
     shown = {EMPTY, BORDER} | ({FOOD} if world.food else set()) | ({INTERIOR} if world.obstacles else set())
     sensor_axes: list[tuple[str, tuple[str, ...]]] = []
+    contents = interpretation.holds("centre_shows_contents", ())
+    centre_axes: list[tuple[int, int]] = []  # (axis, food reading - empty reading)
     lookup = np.full((len(cells), 5), -1, dtype=np.int64)
     for k, (sensor, (dx, dy)) in enumerate(zip(sign.sensors, cells, strict=True)):
         axis = alphabet(model, interpretation, sensor)
@@ -149,6 +155,16 @@ def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: I
             readable = _readable(role, axis.alphabet, parents)
             if readable is not None:
                 lookup[k, code] = axis.alphabet.index(readable)
+        if centre and contents:
+            # The centre shows what the agent stands on: empty, or food at the
+            # step it arrives on food (see arrival_bonus).
+            for code in (EMPTY, FOOD):
+                if lookup[k, code] < 0:
+                    raise LogicError(f"sensor '{sensor}' shows the agent's cell contents but cannot read "
+                                     f"'{roles[code]}'", sign.sensor_position(sensor))
+            centre_axes.append((k, int(lookup[k, FOOD]) - int(lookup[k, EMPTY])))
+            lookup[k, :] = lookup[k, EMPTY]
+            continue
         if centre:
             # The agent is on top of its own cell: whatever lies there, the centre shows the agent.
             if lookup[k, AGENT] < 0:
@@ -167,4 +183,5 @@ def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: I
     offsets = np.array([dy * layout.padded_width + dx for dx, dy in cells], dtype=np.int64)
     shape = [len(a) for _, a in sensor_axes]
     strides = np.array([math.prod(shape[k + 1:]) for k in range(len(shape))], dtype=np.int64)
-    return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False)
+    arrival = sum(int(strides[k]) * delta for k, delta in centre_axes)
+    return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False, arrival)
