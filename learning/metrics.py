@@ -15,7 +15,7 @@ Comparing target with baseline, run by run (runs are paired: the same world seed
   mean curves (see :func:`transfer_ratio` for its intervals).
 - **probability_of_improvement**: P(a target run's total beats a baseline
   run's), ties counting half (the Mann-Whitney statistic; rliable, Agarwal et
-  al. 2021).
+  al. 2021); its intervals are clipped to [0, 1].
 
 Each is summarised by the mean with a t-based 95% interval (ddof=1), a
 percentile bootstrap 95% interval (seeded, so reproducible), and the
@@ -164,6 +164,12 @@ def transfer_ratio(area_target: np.ndarray, area_baseline: np.ndarray, *, confid
     return Summary(point, point - half, point + half, float(low), float(high), iqm(per_run[np.isfinite(per_run)]), n)
 
 
+def _clipped(summary: Summary) -> Summary:
+    """A probability's intervals, clipped to [0, 1]."""
+    return Summary(summary.mean, max(summary.ci_low, 0.0), min(summary.ci_high, 1.0),
+                   max(summary.boot_low, 0.0), min(summary.boot_high, 1.0), summary.iqm, summary.n)
+
+
 def compare_arms(target: np.ndarray, baseline: np.ndarray, *, threshold_fraction: float = 0.9,
                  window: int = 5) -> dict[str, Any]:
     """Every metric of the module docstring for target vs baseline (runs, episodes)."""
@@ -180,5 +186,5 @@ def compare_arms(target: np.ndarray, baseline: np.ndarray, *, threshold_fraction
         "target": {k: v.as_dict() for k, v in arm_metrics(target, threshold, window).items()},
         "baseline": {k: v.as_dict() for k, v in arm_metrics(baseline, threshold, window).items()},
         "transfer_ratio": transfer_ratio(area_t, area_b).as_dict(),
-        "probability_of_improvement": summarise(per_target_run).as_dict(),
+        "probability_of_improvement": _clipped(summarise(per_target_run)).as_dict(),
     }

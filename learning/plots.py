@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -35,13 +34,15 @@ def _plot(ax, label: str, data: np.ndarray, colour: str | None, style: str = "-"
     ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, linewidth=0)
 
 
-def _png(fig) -> bytes:  # type: ignore[no-untyped-def]
-    import matplotlib.pyplot as plt
+def _finish(fig, ax, title: str, xlabel: str, legend_size: int) -> bytes:  # type: ignore[no-untyped-def]
+    from semiotics.draw import figure_png
 
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120)
-    plt.close(fig)
-    return buffer.getvalue()
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("food gathered per episode")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=legend_size)
+    return figure_png(fig)
 
 
 def curves_png(arms: Sequence[str], curves: np.ndarray, title: str, episode: int | None = None) -> bytes:
@@ -54,13 +55,7 @@ def curves_png(arms: Sequence[str], curves: np.ndarray, title: str, episode: int
     fig, ax = plt.subplots(figsize=(9, 5.2))
     for i, arm in enumerate(arms):
         _plot(ax, arm, curves[i], ARM_COLOURS.get(arm))
-    ax.set_xlabel("episode" + (f" ({episode} steps)" if episode else ""))
-    ax.set_ylabel("food gathered per episode")
-    ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    return _png(fig)
+    return _finish(fig, ax, title, "episode" + (f" ({episode} steps)" if episode else ""), 8)
 
 
 def read_curves_csv(path: str | Path) -> tuple[tuple[str, ...], np.ndarray]:
@@ -106,10 +101,4 @@ def overlay_png(named: Sequence[tuple[str, Sequence[str], np.ndarray]], title: s
     for k, (name, arms, curves) in enumerate(named):
         for i, arm in enumerate(arms):
             _plot(ax, f"{name}: {arm}", curves[i], ARM_COLOURS.get(arm), styles[k % len(styles)])
-    ax.set_xlabel("episode")
-    ax.set_ylabel("food gathered per episode")
-    ax.set_title(title, fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=7)
-    fig.tight_layout()
-    return _png(fig)
+    return _finish(fig, ax, title, "episode", 7)

@@ -88,10 +88,14 @@ def _query(args: argparse.Namespace) -> int:
     return 0
 
 
-def _generates_args(p: argparse.ArgumentParser) -> None:
+def _agent_pair(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", metavar="FILE")
     p.add_argument("--source", required=True, metavar="AGENT")
     p.add_argument("--target", required=True, metavar="AGENT")
+
+
+def _generates_args(p: argparse.ArgumentParser) -> None:
+    _agent_pair(p)
     p.add_argument("--state", metavar="READINGS", help='a target state, e.g. "@,F,0,0,0" (labels or sign names)')
     p.add_argument("--count", action="store_true", help="print how many source states (for every target state without --state)")
     p.add_argument("--limit", type=int, metavar="N", help="print at most N source states")
@@ -139,9 +143,7 @@ def _generates(args: argparse.Namespace) -> int:
 
 
 def _map_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", metavar="FILE")
-    p.add_argument("--source", required=True, metavar="AGENT")
-    p.add_argument("--target", required=True, metavar="AGENT")
+    _agent_pair(p)
     p.add_argument("--explain", action="store_true", help="print the proof of each correspondence")
     _mapping_options(p)
 

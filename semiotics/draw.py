@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import networkx as nx  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-__all__ = ["network_png", "KIND_COLOURS"]
+__all__ = ["network_png", "figure_png", "KIND_COLOURS"]
 
 #: Colour of each node kind in the picture.
 KIND_COLOURS = {
@@ -71,8 +71,13 @@ def network_png(graph: nx.MultiDiGraph, title: str = "") -> bytes:
     ax.legend(handles=handles, loc="upper left", fontsize=8, frameon=True)
     ax.set_title(title or "semantic network")
     ax.axis("off")
+    return figure_png(fig, dpi=110)
+
+
+def figure_png(fig, dpi: int = 120) -> bytes:  # type: ignore[no-untyped-def]
+    """Lay out a matplotlib figure, render it as PNG bytes and close it."""
     fig.tight_layout()
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110)
+    fig.savefig(buffer, format="png", dpi=dpi)
     plt.close(fig)
     return buffer.getvalue()

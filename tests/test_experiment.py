@@ -153,3 +153,12 @@ def test_bad_curves_file_is_a_positioned_error(tmp_path, capsys):
 
 def test_packaged_paper_file_is_the_example():
     assert (ROOT / "semiotics" / "data" / "paper.sign").read_bytes() == PAPER.read_bytes()
+
+
+def test_probability_of_improvement_intervals_stay_within_0_and_1():
+    from learning.metrics import compare_arms
+
+    rng = np.random.default_rng(0)
+    result = compare_arms(rng.integers(0, 50, (3, 20)), rng.integers(0, 50, (3, 20)))
+    p = result["probability_of_improvement"]
+    assert 0.0 <= p["ci_low"] <= p["mean"] <= p["ci_high"] <= 1.0

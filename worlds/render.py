@@ -8,7 +8,6 @@ Fig. 3 (the cells an agent senses, with what it reads).
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 
 import numpy as np
@@ -84,20 +83,15 @@ def rgb_array(grid: np.ndarray, agent: int, layout: Layout, cell: int = 16) -> n
 
 
 def _figure_png(image: np.ndarray, title: str) -> bytes:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from semiotics.draw import figure_png
 
     fig, ax = plt.subplots(figsize=(5, 5 * image.shape[0] / image.shape[1] + 0.4))
     ax.imshow(image, interpolation="nearest")
     ax.set_title(title, fontsize=10)
     ax.axis("off")
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120)
-    plt.close(fig)
-    return buffer.getvalue()
+    return figure_png(fig)
 
 
 def world_png(grid: np.ndarray, agent: int, layout: Layout, title: str = "") -> bytes:
