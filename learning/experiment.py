@@ -22,6 +22,7 @@ import hashlib
 import json
 import shutil
 from collections.abc import Callable
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -51,10 +52,10 @@ class ExperimentInterrupted(SemioticsError):
     """Raised when an experiment is interrupted (Ctrl-C) after saving the
     completed runs; ``resume=True`` completes it."""
 
-    def __init__(self, name: str, done: int, total: int, where: Path | None) -> None:
+    def __init__(self, name: str, done: int, total: int, where: Path | None, cause: str = "interrupted") -> None:
         place = f" in {where}" if where is not None else ""
         super().__init__(
-            f"experiment '{name}' interrupted: {done} of {total} runs completed and kept{place}",
+            f"experiment '{name}' stopped ({cause}): {done} of {total} runs completed and kept{place}",
             None,
             "run it again with --resume to complete the rest (results identical to an uninterrupted run)"
             if where is not None else "give an output directory to keep completed runs",
@@ -313,6 +314,23 @@ def run_experiment(
             plan.pool.shutdown(cancel_futures=True)
 
 
+def _contiguous_prefix(indexes: list[int]) -> list[int]:
+    """The leading run of consecutive indexes: a batch is a slice of runs, and
+    a gap (runs completed before a resume) starts a new batch.
+
+    Examples
+    --------
+    >>> _contiguous_prefix([4, 5, 7, 8])
+    [4, 5]
+    """
+    out = indexes[:1]
+    for i in indexes[1:]:
+        if i != out[-1] + 1:
+            break
+        out.append(i)
+    return out
+
+
 def _run_batches(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Plan,
                  done: dict[int, dict[str, np.ndarray]], config: dict[str, Any], directory: Path | None,
                  runs_dir: Path | None, size: int, save_tables: bool,
@@ -323,9 +341,7 @@ def _run_batches(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan
     try:
         start = 0
         while start < len(todo):
-            chunk = todo[start:start + size]
-            # Contiguous runs share a batch; a gap (from resuming) starts a new one.
-            chunk = [i for i in chunk if i - chunk[0] == chunk.index(i)]
+            chunk = _contiguous_prefix(todo[start:start + size])
             results = plan.batch(chunk[0], chunk[-1] + 1, save_tables)
             for i, data in zip(chunk, results, strict=True):
                 done[i] = data
@@ -336,6 +352,10 @@ def _run_batches(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan
                 progress(len(done), spec.runs)
     except KeyboardInterrupt:
         raise ExperimentInterrupted(spec.name, len(done), spec.runs, directory) from None
+    except BrokenProcessPool:
+        # Ctrl-C reaches the workers too; or a worker was killed (out of memory, say).
+        raise ExperimentInterrupted(spec.name, len(done), spec.runs, directory,
+                                    "a worker process ended") from None
     return _finish(model, spec, arms, plan, done, config, directory, save_tables)
 
 
