@@ -72,21 +72,31 @@ def _check_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("files", nargs="+", metavar="FILE", help=".sign files to parse and validate")
 
 
-@command("check", "parse and validate .sign files; print a summary of each", _check_args)
+@command("check", "parse and validate .sign files (rules included); print a summary of each", _check_args)
 def _check(args: argparse.Namespace) -> int:
+    from semiotics.inference import evaluate, undefined_predicates
     from semiotics.model import load
 
     status = 0
     for file in args.files:
         try:
             model = load(Path(file))
+            evaluate(model, provenance=False)  # safety, stratification, arities
         except SemioticsError as err:
             sys.stderr.write(err.render() + "\n")
             status = 1
             continue
+        for name, position, near in undefined_predicates(model):
+            hint = f"did you mean '{near}'?" if near else None
+            sys.stderr.write(_warning(f"predicate '{name}' is used in a rule but nothing defines it", position, hint))
         counts = ", ".join(f"{n} {k}" for k, n in model.summary().items())
         _out(f"{file}: ok: {counts}\n")
     return status
+
+
+def _warning(message: str, position: Any, hint: str | None) -> str:
+    report = SemioticsError(message, position, hint).render().replace(": error: ", ": warning: ", 1)
+    return report + "\n"
 
 
 # ---- graph ---------------------------------------------------------------------

@@ -30,7 +30,7 @@ from semiotics.specs import Fact
 if TYPE_CHECKING:
     from semiotics.model import Model
 
-__all__ = ["evaluate", "Interpretation", "Proof", "WhyNot", "Reason", "prelude", "parse_atom"]
+__all__ = ["evaluate", "Interpretation", "Proof", "WhyNot", "Reason", "prelude", "parse_atom", "undefined_predicates"]
 
 PRELUDE_NAME = "prelude.sign"
 
@@ -368,6 +368,24 @@ def _note(literal: Negation | Comparison, variables: dict[str, int], row: tuple[
     if isinstance(literal, Negation):
         return f"{text}  holds: no such fact"
     return f"{text}  holds"
+
+
+def undefined_predicates(model: Model) -> list[tuple[str, Position | None, str | None]]:
+    """Predicates a rule body uses that no fact, rule or prelude relation defines:
+    (name, where it is used, the closest defined name)."""
+    from semiotics.settings import closest
+
+    defined = {f.predicate for f in model.facts} | {c.head.predicate for c in model.clauses}
+    defined |= {c.head.predicate for c in prelude()}
+    found = []
+    seen: set[str] = set()
+    for clause in model.rules:
+        for literal in clause.body:
+            atom = literal.atom if isinstance(literal, Negation) else literal
+            if isinstance(atom, Atom) and atom.predicate not in defined and atom.predicate not in seen:
+                seen.add(atom.predicate)
+                found.append((atom.predicate, atom.position, closest(atom.predicate, defined)))
+    return found
 
 
 def _fact_of(clause: Clause) -> Fact:

@@ -96,3 +96,16 @@ def test_module_entry_point_reports_errors_without_traceback(tmp_path):
     assert proc.returncode == 1
     assert proc.stderr.startswith(f"{bad}:1:6: error: unexpected '{{'")
     assert "Traceback" not in proc.stderr
+
+
+def test_check_reports_unsafe_rules_and_warns_about_undefined_predicates(capsys, tmp_path):
+    unsafe = tmp_path / "unsafe.sign"
+    unsafe.write_text("edge(a, b).\np(?x) :- edge(?y, ?z).\n")
+    code, _, err = run(capsys, "check", str(unsafe))
+    assert code == 1 and err.startswith(f"{unsafe}:2:3: error: unsafe rule: head variable '?x'")
+    typo = tmp_path / "typo.sign"
+    typo.write_text("edge(a, b).\npath(?x, ?y) :- egde(?x, ?y).\n")
+    code, out, err = run(capsys, "check", str(typo))
+    assert code == 0 and out.startswith(f"{typo}: ok")
+    assert err.splitlines()[0] == f"{typo}:2:17: warning: predicate 'egde' is used in a rule but nothing defines it"
+    assert err.splitlines()[-1] == "did you mean 'edge'?"
