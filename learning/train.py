@@ -10,11 +10,10 @@ bit-identical results.
 from __future__ import annotations
 
 import multiprocessing
-import os
 import sys
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -55,7 +54,6 @@ class Result:
     counts: np.ndarray
     sensors: tuple[str, ...]
     alphabets: tuple[tuple[str, ...], ...]
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def runs(self) -> int:
@@ -285,11 +283,3 @@ def _check_initial(table: np.ndarray, obs: Observer, runs: int) -> np.ndarray:
     if table.shape == (runs, *per_run):
         return np.ascontiguousarray(table.reshape(runs, obs.n_states, N_ACTIONS), dtype=np.float64)
     raise DataError(f"initial table for {obs.agent} must have shape {per_run} (or {(runs, *per_run)}), not {table.shape}")
-
-
-def cpu_count() -> int:
-    """Cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover
-        return os.cpu_count() or 1

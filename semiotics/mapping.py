@@ -173,18 +173,6 @@ class Mapping:
         """Target axes with no source partner (their readings are broadcast)."""
         return tuple(k for k, s in enumerate(self.target_to_source) if s is None)
 
-    @property
-    def is_plain(self) -> bool:
-        """True for the paper's case: every target axis matched, readings equal, actions equal."""
-        return (not self.unmatched_target_axes and np.array_equal(self.action_map, np.eye(N_ACTIONS, dtype=bool))
-                and all(np.array_equal(self.value_map(k), np.eye(self.target_axes[k].size, dtype=bool))
-                        for k in range(len(self.target_axes))))
-
-    def labels(self, state: Sequence[str], agent: str = "source") -> tuple[str, ...]:
-        """A state written with the paper's labels (``@``, ``F``, ``#``, ``0``)."""
-        axes = self.source_axes if agent == "source" else self.target_axes
-        return tuple(a.labels[a.alphabet.index(v)] for a, v in zip(axes, state, strict=True))
-
     # ---- tensor form -----------------------------------------------------------
     def source_permutation(self) -> tuple[int, ...]:
         """Source axes reordered as (matched axes in target order, then free axes).
