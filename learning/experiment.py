@@ -417,10 +417,10 @@ def _write_outputs(model: Model, result: ExperimentResult, directory: Path, plan
     atomic_write_text(directory / "config.json", json.dumps(result.config, indent=2, sort_keys=True) + "\n")
     atomic_write_bytes(directory / "curves.png", curves_png(result.arms, result.curves, title_of(result)))
     for arm, (q, counts) in result.tables.items():
-        agent = result.spec.source.agent if arm == "source" else result.spec.target.agent
-        obs = plan.source_obs if arm == "source" else plan.target_obs
         if arm not in ("source", "target", "baseline"):
             continue
+        agent = result.spec.source.agent if arm == "source" else result.spec.target.agent
+        obs = plan.source_obs if arm == "source" else plan.target_obs
         save_table(directory / "tables" / f"{arm}.npz", q, counts, agent=agent, sensors=obs.sensors,
                    alphabets=tuple(a for _, a in obs.axes), extra={"experiment": result.spec.name, "arm": arm})
 

@@ -101,7 +101,8 @@ def prepare_runs(observer: Observer, learner: LearnerSpec, seeds: list[np.random
 
 
 def _engine_args(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,
-                 record: bool) -> tuple[Any, ...]:
+                 record: bool) -> tuple[tuple[Any, ...], dict[str, np.ndarray]]:
+    """The engine's arguments, and by name the arrays it fills in place."""
     from learning.engine import POLICY_ARGMAX, POLICY_SOFTMAX
 
     obs, learner = setup.observer, setup.learner
@@ -120,10 +121,13 @@ def _engine_args(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, ep
     positions = np.zeros((runs, trace_len), dtype=np.int64)
     rewards = np.zeros((runs, trace_len), dtype=np.int64)
     policy = POLICY_ARGMAX if learner.policy == "argmax" else POLICY_SOFTMAX
-    return (q, counts, grids, free, n_free, agents, setup.states.copy(), obs.offsets, obs.lookup, obs.strides,
+    states = setup.states.copy()
+    args = (q, counts, grids, free, n_free, agents, states, obs.offsets, obs.lookup, obs.strides,
             obs.coordinates, layout.padded_width, layout.margin, layout.height, moves, policy,
             float(learner.epsilon), float(learner.temperature), float(learner.alpha), float(learner.gamma),
             learner.update == "sarsa", steps, episode, food, positions, rewards, int(obs.arrival_bonus))
+    outputs = {"food": food, "positions": positions, "rewards": rewards, "agents": agents, "states": states}
+    return args, outputs
 
 
 def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,
@@ -131,9 +135,9 @@ def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, epis
     """Run the compiled engine on a prepared batch (``q`` and ``counts`` updated in place)."""
     from learning.engine import run_batch
 
-    args = _engine_args(setup, q, counts, steps, episode, record)
+    args, outputs = _engine_args(setup, q, counts, steps, episode, record)
     run_batch(*args)
-    return {"food": args[23], "positions": args[24], "rewards": args[25], "agents": args[5], "states": args[6]}
+    return outputs
 
 
 def _worker(payload: tuple[Setup, np.ndarray, int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

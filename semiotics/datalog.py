@@ -110,7 +110,7 @@ class Relation:
         self.tuples.update(rows)
         self.rows.extend(rows)
         for positions, index in self.indexes.items():
-            get = operator.itemgetter(*positions)
+            get = operator.itemgetter(*positions)  # _key, hoisted out of the loop
             for row in rows:
                 k = get(row)
                 bucket = index.get(k)
@@ -123,16 +123,17 @@ class Relation:
         found = self.indexes.get(positions)
         if found is None:
             found = {}
+            get = operator.itemgetter(*positions)
             for row in self.rows:
-                found.setdefault(_key(row, positions), []).append(row)
+                found.setdefault(get(row), []).append(row)
             self.indexes[positions] = found
         return found
 
 
 def _key(row: Row, positions: tuple[int, ...]) -> Key:
-    if len(positions) == 1:
-        return row[positions[0]]
-    return tuple(row[p] for p in positions)
+    """An index key: the value at one position, or the tuple of several
+    (what ``operator.itemgetter(*positions)`` returns)."""
+    return operator.itemgetter(*positions)(row)
 
 
 def _getter(parts: list[tuple[bool, Any]], scalar: bool) -> Callable[[Row], Any]:
