@@ -27,7 +27,7 @@ FIRST_CALL = """
 import time
 t0 = time.perf_counter()
 from semiotics import load
-from learning.train import train
+from semiotics.learning.train import train
 m = load({paper!r})
 train(m, "typeB", "greedy", "paper", steps=1000, runs=1, seed=0)
 train(m, "typeB", "boltz", "paper", steps=1000, runs=1, seed=0)
@@ -43,14 +43,16 @@ def first_call_seconds(cache: str) -> float:
 
 
 def reference_speed(model, agent: str, learner: str, steps: int) -> float:
-    from learning.reference import run_reference
-    from learning.train import initial_tables, prepare_runs
-    from worlds.foraging import ForagingWorld
-    from worlds.observe import build_observer
-    from worlds.rng import PyStream, run_seeds
+    from semiotics.learning.reference import run_reference
+    from semiotics.learning.train import initial_tables, prepare_runs
+    from semiotics.worlds.foraging import ForagingWorld
+    from semiotics.worlds.observe import build_observer
+    from semiotics.worlds.rng import PyStream, run_seeds
 
     spec = model.learner(learner)
-    observer = build_observer(model, agent, model.world("paper"))
+    from semiotics.logic.inference import evaluate
+
+    observer = build_observer(evaluate(model), agent, model.world("paper"))
     seeds = run_seeds(0, 1)
     setup = prepare_runs(observer, spec, seeds)
     q = initial_tables(spec, observer.n_states, seeds)[0]
@@ -69,7 +71,8 @@ def main() -> None:
     parser.add_argument("--reference-steps", type=int, default=30_000)
     args = parser.parse_args()
 
-    from learning.train import train
+    from semiotics.learning.train import train
+
     from semiotics import load
 
     model = load(ROOT / "examples" / "paper.sign")

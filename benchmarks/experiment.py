@@ -28,9 +28,12 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
 
-    from learning.experiment import run_experiment
-    from learning.transfer import transfer
+    from semiotics.learning.experiment import run_experiment
+    from semiotics.learning.transfer import transfer
+
     from semiotics import load
+    from semiotics.logic.inference import evaluate
+    from semiotics.network.mapping import build_mapping
 
     model = load(ROOT / "examples" / "paper.sign")
     suite = ("fig4", "fig5", "fig6")
@@ -46,7 +49,7 @@ def main() -> None:
         median = statistics.median(times)
         print(f"paper suite (fig4+fig5+fig6, 10 runs x 100,000 steps x 3 arms = 9M env-steps), jobs={jobs}: "
               f"median {median:.2f} s ({9e6 / median / 1e6:.1f}M env-steps/s)   aim: under 5 s")
-    mapping = model.mapping("typeA", "typeB")
+    mapping = build_mapping(evaluate(model), "typeA", "typeB")
     rng = np.random.default_rng(0)
     q = rng.uniform(size=(*mapping.source_shape, 5))
     counts = rng.integers(0, 5, size=q.shape)

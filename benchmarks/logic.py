@@ -26,7 +26,7 @@ def chain_text(n: int) -> str:
 
 def ours(text: str, provenance: bool = True) -> int:
     from semiotics import load
-    from semiotics.inference import evaluate
+    from semiotics.logic.inference import evaluate
 
     interpretation = evaluate(load(text), provenance=provenance, use_prelude=False)
     return len(interpretation.facts("path"))
@@ -86,12 +86,14 @@ def main() -> None:
             print(f"{n:>6} {count:>9} {t_prov:>14.3f} {t_plain:>17.3f} {'(no clingo)':>11}")
 
     from semiotics import load
+    from semiotics.logic.inference import evaluate
+    from semiotics.network.mapping import build_mapping
 
     paper = Path(__file__).resolve().parent.parent / "examples" / "paper.sign"
     model = load(paper)
 
     def mapping_and_generates() -> int:
-        mapping = model.mapping("typeA", "typeB")
+        mapping = build_mapping(evaluate(model), "typeA", "typeB")
         return sum(1 for target in mapping.target_states() for _ in mapping.generates(target))
 
     t_map, total = timed(mapping_and_generates, repeats=args.repeats)

@@ -1,28 +1,6 @@
-"""The text language of signs: grammar, parser and syntax tree."""
+"""The text language of signs: the grammar (``sign.lark``), the parser, the syntax tree."""
 
-from grammar.errors import (
-    ConfigurationError,
-    DataError,
-    ErrorGroup,
-    LogicError,
-    SemioticsError,
-    SignReferenceError,
-    SignSyntaxError,
-)
-from grammar.parser import parse
-from grammar.syntax import Position, Program, Source, Text
+from semiotics.grammar.parser import parse
+from semiotics.grammar.syntax import Program, Text
 
-__all__ = [
-    "parse",
-    "Position",
-    "Program",
-    "Source",
-    "Text",
-    "SemioticsError",
-    "SignSyntaxError",
-    "SignReferenceError",
-    "LogicError",
-    "ConfigurationError",
-    "DataError",
-    "ErrorGroup",
-]
+__all__ = ["parse", "Program", "Text"]

@@ -1,7 +1,7 @@
-"""Parse ``.sign`` text into :mod:`grammar.syntax` trees.
+"""Parse ``.sign`` text into :mod:`semiotics.grammar.syntax` trees.
 
 The grammar (``sign.lark``) ships as package data and is compiled once per
-process. Lark's errors are turned into :class:`~grammar.errors.SignSyntaxError`
+process. Lark's errors are turned into :class:`~semiotics.errors.SignSyntaxError`
 with the place, the source line, a caret and what was expected, in words.
 """
 
@@ -15,9 +15,9 @@ from typing import Any, cast
 
 from lark import Lark, Token, Transformer, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 from lark.exceptions import VisitError
+from semiotics.grammar import syntax as ast
 
-from grammar import syntax as ast
-from grammar.errors import SemioticsError, SignSyntaxError
+from semiotics.errors import SemioticsError, SignSyntaxError
 
 __all__ = ["parse", "TERMINAL_WORDS"]
 
@@ -151,7 +151,7 @@ def _unescape(token: Token, source: ast.Source) -> str:
 
 
 class _ToSyntax(Transformer[Token, Any]):
-    """Map lark's tree onto :mod:`grammar.syntax` dataclasses."""
+    """Map lark's tree onto :mod:`semiotics.grammar.syntax` dataclasses."""
 
     def __init__(self) -> None:
         super().__init__()
@@ -354,7 +354,7 @@ _BUILDER = _ToSyntax()
 @functools.lru_cache(maxsize=1)
 def _parser() -> Lark:
     """The LALR parser, built once; it runs :class:`_ToSyntax` inline (no tree)."""
-    grammar_text = resources.files("grammar").joinpath("sign.lark").read_text("utf-8")
+    grammar_text = resources.files("semiotics.grammar").joinpath("sign.lark").read_text("utf-8")
     return Lark(
         grammar_text,
         parser="lalr",
@@ -443,7 +443,7 @@ def parse(text: str, file: str = "<string>") -> ast.Program:
     >>> parse("sign {")
     Traceback (most recent call last):
     ...
-    grammar.errors.SignSyntaxError: <string>:1:6: error: unexpected '{'
+    semiotics.errors.SignSyntaxError: <string>:1:6: error: unexpected '{'
         sign {
              ^
     expected a name

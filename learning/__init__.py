@@ -1,1 +1,1 @@
-"""Learners, transfer, experiments, metrics, plots."""
+"""The learning stage: policies and updates, training, transfer, experiments, metrics and plots."""

@@ -1,8 +1,8 @@
 """The compiled engine: world step, observation, policy and update in one loop.
 
 One call runs R independent runs, each with its own world, table and
-counter-based random stream (:mod:`worlds.rng`), in the same order of draws
-as the reference implementation (:mod:`learning.reference`). The loop is
+counter-based random stream (:mod:`semiotics.worlds.rng`), in the same order of draws
+as the reference implementation (:mod:`semiotics.learning.reference`). The loop is
 compiled by numba with an on-disk cache (``cache=True``), so the compile cost
 is paid once per machine.
 """
@@ -13,8 +13,7 @@ import math
 
 import numpy as np
 from numba import njit
-
-from worlds.objects import BORDER, EMPTY, FOOD, INTERIOR, N_ACTIONS
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR, N_ACTIONS
 
 __all__ = ["run_batch", "POLICY_ARGMAX", "POLICY_SOFTMAX"]
 

@@ -28,16 +28,19 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from semiotics.learning.metrics import arm_metrics, compare_arms
+from semiotics.learning.tables import load_table, save_table
+from semiotics.learning.train import initial_tables, train
+from semiotics.learning.transfer import aggregate, symmetrize, transfer
+from semiotics.worlds.observe import build_observer
+from semiotics.worlds.rng import phase_seed, run_seeds
 
-from grammar.errors import ConfigurationError, DataError, SemioticsError
-from learning.metrics import arm_metrics, compare_arms
-from learning.tables import load_table, save_table
-from learning.train import initial_tables, train
-from learning.transfer import aggregate, symmetrize, transfer
+from semiotics.errors import ConfigurationError, DataError, SemioticsError
 from semiotics.files import atomic_write_bytes, atomic_write_text
-from semiotics.specs import ExperimentSpec
-from worlds.observe import build_observer
-from worlds.rng import phase_seed, run_seeds
+from semiotics.logic.inference import evaluate
+from semiotics.model.specs import ExperimentSpec
+from semiotics.network.mapping import build_mapping
+from semiotics.network.symmetry import symmetry_images
 
 if TYPE_CHECKING:
     from semiotics.model import Model
@@ -109,7 +112,7 @@ def _file_hash(model: Model) -> str:
 def _config(model: Model, spec: ExperimentSpec) -> dict[str, Any]:
     import numba
 
-    from semiotics import __version__
+    from semiotics.version import __version__
 
     def plain(obj: Any) -> Any:
         data = asdict(obj)
@@ -143,13 +146,14 @@ class _Plan:
         self.pool: Any = None  # one process pool for every train() call of the experiment
         world = model.world(spec.world)
         self.world = world
-        self.source_obs = build_observer(model, spec.source.agent, world)
-        self.target_obs = build_observer(model, spec.target.agent, world)
-        self.mapping = model.mapping(spec.source.agent, spec.target.agent, mapping=spec.mapping,
+        # One interpretation of the model serves every observer, the mapping and the symmetries.
+        interpretation = evaluate(model)
+        self.source_obs = build_observer(interpretation, spec.source.agent, world)
+        self.target_obs = build_observer(interpretation, spec.target.agent, world)
+        self.compare_obs = [build_observer(interpretation, arm.agent, world) for arm in spec.compare]
+        self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, mapping=spec.mapping,
                                      unmatched=spec.unmatched, actions=spec.actions)
-        from semiotics.symmetry import symmetry_images
-
-        self.images = [(i.axes, i.actions) for i in symmetry_images(model, spec.source.agent, spec.symmetry)]
+        self.images = [(i.axes, i.actions) for i in symmetry_images(interpretation, spec.source.agent, spec.symmetry)]
         self.source_seeds = run_seeds(phase_seed(spec.seed, 0), max(spec.runs, spec.aggregate))
         self.target_seeds = run_seeds(phase_seed(spec.seed, 1), spec.runs)
         self.compare_seeds = [run_seeds(phase_seed(spec.seed, 2 + j), spec.runs) for j in range(len(spec.compare))]
@@ -209,7 +213,7 @@ class _Plan:
         for j, arm in enumerate(spec.compare):
             results[f"{arm.agent}_{arm.learner}"] = train(
                 self.model, arm.agent, arm.learner, self.world, spec.steps, n, self.compare_seeds[j][a:b],
-                episode=spec.episode, jobs=self.jobs, executor=self.pool)
+                episode=spec.episode, jobs=self.jobs, observer=self.compare_obs[j], executor=self.pool)
         for i in range(n):
             for arm_name, result in results.items():
                 out[i][f"curve_{arm_name}"] = result.food[i].astype(np.float64)
@@ -304,7 +308,7 @@ def run_experiment(
     plan = _Plan(model, spec, jobs)
     size = batch or max(4 * jobs, 8)
     if jobs > 1:
-        from learning.train import process_pool
+        from semiotics.learning.train import process_pool
 
         plan.pool = process_pool(jobs)
     try:
@@ -409,7 +413,7 @@ def curves_csv(result: ExperimentResult) -> str:
 
 
 def _write_outputs(model: Model, result: ExperimentResult, directory: Path, plan: _Plan) -> None:
-    from learning.plots import curves_png
+    from semiotics.learning.plots import curves_png
 
     directory.mkdir(parents=True, exist_ok=True)
     atomic_write_text(directory / "curves.csv", curves_csv(result))

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from grammar.errors import DataError
-from grammar.syntax import Position
+from semiotics.errors import DataError
+from semiotics.positions import Position
 
 __all__ = ["curves_png", "read_curves_csv", "overlay_png", "ARM_COLOURS"]
 
@@ -35,7 +35,7 @@ def _plot(ax, label: str, data: np.ndarray, colour: str | None, style: str = "-"
 
 
 def _finish(fig, ax, title: str, xlabel: str, legend_size: int) -> bytes:  # type: ignore[no-untyped-def]
-    from semiotics.draw import figure_png
+    from semiotics.figures import figure_png
 
     ax.set_xlabel(xlabel)
     ax.set_ylabel("food gathered per episode")

@@ -1,7 +1,7 @@
 """The reference learner: tabular Q-learning / SARSA in plain Python.
 
 Short and meant to be read against PAPER-NOTES.md; the compiled engine
-(:mod:`learning.engine`) must produce the same trajectories from the same
+(:mod:`semiotics.learning.engine`) must produce the same trajectories from the same
 random numbers.
 
     Q(s, a) <- Q(s, a) + alpha * (r + gamma * max_a' Q(s', a') - Q(s, a))    (qlearning)
@@ -17,11 +17,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.objects import N_ACTIONS
+from semiotics.worlds.observe import Observer
 
-from semiotics.specs import LearnerSpec
-from worlds.foraging import ForagingWorld
-from worlds.objects import N_ACTIONS
-from worlds.observe import Observer
+from semiotics.model.specs import LearnerSpec
 
 __all__ = ["choose_action", "run_reference", "Trace"]
 

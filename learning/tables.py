@@ -18,15 +18,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from semiotics.worlds.objects import N_ACTIONS
 
-from grammar.errors import DataError
-from grammar.syntax import Position
+from semiotics.errors import DataError
 from semiotics.files import atomic_write_bytes
-from worlds.objects import N_ACTIONS
+from semiotics.positions import Position
 
 if TYPE_CHECKING:
-    from learning.train import Result
-    from worlds.observe import Observer
+    from semiotics.learning.train import Result
+    from semiotics.worlds.observe import Observer
 
 __all__ = ["Table", "save_table", "load_table", "save_result", "FORMAT"]
 
@@ -96,7 +96,7 @@ def load_table(path: str | os.PathLike[str], observer: Observer | None = None) -
             missing = {"q", "counts", "meta"} - names
             if missing:
                 raise _fail(shown, f"not a semiotics table: missing {', '.join(sorted(missing))}",
-                            "tables are written by 'semiotics run --save-tables' or learning.tables.save_table")
+                            "tables are written by 'semiotics run --save-tables' or semiotics.learning.tables.save_table")
             q, counts, meta_text = archive["q"], archive["counts"], archive["meta"]
     except DataError:
         raise

@@ -1,4 +1,4 @@
-"""``train``: run R independent learners of one agent in fresh worlds.
+"""``train``: run R independent learners of one agent in fresh semiotics.worlds.
 
 Each run gets its own child of ``numpy.random.SeedSequence(seed)``: one stream
 initialises its table, another seeds the run's counter-based generator, which
@@ -17,13 +17,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from semiotics.worlds.grid import Generated, generate
+from semiotics.worlds.objects import MOVES, N_ACTIONS
+from semiotics.worlds.observe import Observer, build_observer
+from semiotics.worlds.rng import PyStream, child
 
-from grammar.errors import ConfigurationError, DataError
-from semiotics.specs import InitSpec, LearnerSpec, WorldSpec
-from worlds.grid import Generated, generate
-from worlds.objects import MOVES, N_ACTIONS
-from worlds.observe import Observer, build_observer
-from worlds.rng import PyStream, child
+from semiotics.errors import ConfigurationError, DataError
+from semiotics.model.specs import InitSpec, LearnerSpec, WorldSpec
 
 if TYPE_CHECKING:
     from semiotics.model import Model
@@ -103,7 +103,7 @@ def prepare_runs(observer: Observer, learner: LearnerSpec, seeds: list[np.random
 def _engine_args(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,
                  record: bool) -> tuple[tuple[Any, ...], dict[str, np.ndarray]]:
     """The engine's arguments, and by name the arrays it fills in place."""
-    from learning.engine import POLICY_ARGMAX, POLICY_SOFTMAX
+    from semiotics.learning.engine import POLICY_ARGMAX, POLICY_SOFTMAX
 
     obs, learner = setup.observer, setup.learner
     runs = len(setup.worlds)
@@ -133,7 +133,7 @@ def _engine_args(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, ep
 def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,
                record: bool = False) -> dict[str, np.ndarray]:
     """Run the compiled engine on a prepared batch (``q`` and ``counts`` updated in place)."""
-    from learning.engine import run_batch
+    from semiotics.learning.engine import run_batch
 
     args, outputs = _engine_args(setup, q, counts, steps, episode, record)
     run_batch(*args)
@@ -236,8 +236,12 @@ def train(
         if not isinstance(value, (int, np.integer)) or value <= 0:
             raise ConfigurationError(f"{name} must be a positive integer, not {value!r}")
     agent_name, learner_spec, world_spec = _resolve(model, agent, learner, world)
-    obs = observer or build_observer(model, agent_name, world_spec)
-    from worlds.rng import run_seeds
+    if observer is None:
+        from semiotics.logic.inference import evaluate
+
+        observer = build_observer(evaluate(model), agent_name, world_spec)
+    obs = observer
+    from semiotics.worlds.rng import run_seeds
 
     if isinstance(seed, (list, tuple)):
         if len(seed) != runs:

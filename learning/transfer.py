@@ -6,7 +6,7 @@ source states ``s_t`` generates, counting only entries the source experienced
 ``sum c Q / sum c``. A target entry with no experienced source entry keeps its
 initial value.
 
-The mapping may be more general than the paper's (see :mod:`semiotics.mapping`):
+The mapping may be more general than the paper's (see :mod:`semiotics.network.mapping`):
 each matched axis has a relation between target and source readings, a target
 axis may have no source partner (its readings are broadcast), and actions
 correspond through a relation. The weights of a target entry factorise over
@@ -20,10 +20,10 @@ over states.
 from __future__ import annotations
 
 import numpy as np
+from semiotics.worlds.objects import N_ACTIONS
 
-from grammar.errors import ConfigurationError, DataError
-from semiotics.mapping import Mapping
-from worlds.objects import N_ACTIONS
+from semiotics.errors import ConfigurationError, DataError
+from semiotics.network.mapping import Mapping
 
 __all__ = ["transfer", "aggregate", "symmetrize", "image_of", "METHODS"]
 
@@ -87,7 +87,9 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
     Examples
     --------
     >>> from semiotics import load
-    >>> m = load("examples/paper.sign").mapping("typeA", "typeB")
+    >>> from semiotics.logic import evaluate
+    >>> from semiotics.network.mapping import build_mapping
+    >>> m = build_mapping(evaluate(load("examples/paper.sign")), "typeA", "typeB")
     >>> q = np.ones(m.source_shape + (5,)); c = np.zeros(q.shape, int); c[0, 0, 0, 0, 0, 0, 0, 0, 0, 2] = 3
     >>> t = transfer(q * 2, c, m, initial=np.full(m.target_shape + (5,), -1.0))
     >>> t[0, 0, 0, 0, 0, 2], t[0, 0, 0, 0, 0, 1]

@@ -1,4 +1,4 @@
-"""semiotics: sign-based world models, inference over them, and transfer learning.
+"""semiotics: sign-based world models, inference over them, and transfer semiotics.learning.
 
 The reference implementation of "Agent-Space Transfer Learning for Sign-Based
 World Model" (M.A. Rovbo).
@@ -14,9 +14,8 @@ from semiotics.errors import (
     SignSyntaxError,
 )
 from semiotics.model import Model, load
-from semiotics.specs import ArmSpec, ExperimentSpec, Fact, InitSpec, LearnerSpec, Sign, WorldSpec
-
-__version__ = "0.1.0"
+from semiotics.model.specs import ArmSpec, ExperimentSpec, Fact, InitSpec, LearnerSpec, Sign, WorldSpec
+from semiotics.version import __version__
 
 __all__ = [
     "load",

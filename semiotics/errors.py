@@ -1,14 +1,25 @@
-"""The project's exceptions (defined in :mod:`grammar.errors`, the lowest layer)."""
+"""The one exception hierarchy of the project.
 
-from grammar.errors import (
-    ConfigurationError,
-    DataError,
-    ErrorGroup,
-    LogicError,
-    SemioticsError,
-    SignReferenceError,
-    SignSyntaxError,
-)
+Every error a user can cause derives from :class:`SemioticsError`. Errors that
+point into a ``.sign`` file carry a :class:`~semiotics.positions.Position`, and
+``str(error)`` renders the compiler-style report::
+
+    paper.sign:12:5: error: unknown sign 'S10' in the percept of 'typeA'
+        percept S1, S10
+                    ^
+    did you mean 'S1'?
+
+The hierarchy lives at the root of the package, below every layer, so that
+every layer raises the same errors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from semiotics.positions import Position
 
 __all__ = [
     "SemioticsError",
@@ -19,3 +30,103 @@ __all__ = [
     "DataError",
     "ErrorGroup",
 ]
+
+
+class SemioticsError(Exception):
+    """Root of every error the project raises for bad user input.
+
+    Parameters
+    ----------
+    message
+        What is wrong, in words.
+    position
+        Where, when the error points into a source file.
+    hint
+        An extra line, such as what was expected or the closest valid name.
+    """
+
+    kind = "error"
+
+    def __init__(
+        self, message: str, position: Position | None = None, hint: str | None = None
+    ) -> None:
+        super().__init__(message)
+        self.message = message
+        self.position = position
+        self.hint = hint
+
+    def __str__(self) -> str:
+        return self.render()
+
+    def render(self) -> str:
+        """Return the full report: location, message, source line, caret, hint."""
+        pos = self.position
+        if pos is None:
+            head = f"error: {self.message}"
+            return head if self.hint is None else f"{head}\n{self.hint}"
+        lines = [f"{pos}: error: {self.message}"]
+        source_line = pos.source_line()
+        if source_line is not None:
+            shown = source_line.expandtabs(1).rstrip("\n")
+            lines.append(f"    {shown}")
+            lines.append("    " + " " * max(pos.column - 1, 0) + "^")
+        if self.hint:
+            lines.append(self.hint)
+        return "\n".join(lines)
+
+    def sort_key(self) -> tuple[str, int, int]:
+        """Order errors by file, line and column (errors without a place last)."""
+        pos = self.position
+        if pos is None:
+            return ("\uffff", 0, 0)
+        return (pos.file, pos.line, pos.column)
+
+
+class SignSyntaxError(SemioticsError):
+    """Raised when a ``.sign`` text is not in the language: a character no token
+    starts with, or a token where the grammar expects another."""
+
+
+class SignReferenceError(SemioticsError):
+    """Raised when a name refers to nothing (an unknown sign, world, learner,
+    agent, predicate or include file), or when a name is defined twice, or when
+    includes form a cycle."""
+
+
+class LogicError(SemioticsError):
+    """Raised for rules the inference engine cannot evaluate soundly: unsafe
+    variables, negation through recursion, a predicate used with two arities,
+    or a mapping between agents that the rules do not support."""
+
+
+class ConfigurationError(SemioticsError):
+    """Raised for settings that are unknown, missing, of the wrong type or out
+    of range (world, learner and experiment blocks, CLI options, API
+    arguments)."""
+
+
+class DataError(SemioticsError):
+    """Raised for saved data that does not fit: a table of the wrong shape, for
+    other sensors, holding objects, or a damaged file."""
+
+
+class ErrorGroup(SemioticsError):
+    """Several errors found in one pass (``semiotics check`` reports them all).
+
+    Examples
+    --------
+    >>> group = ErrorGroup([ConfigurationError("a"), ConfigurationError("b")])
+    >>> len(group.errors)
+    2
+    """
+
+    def __init__(self, errors: Iterable[SemioticsError]) -> None:
+        self.errors = sorted(errors, key=lambda e: e.sort_key())
+        first = self.errors[0] if self.errors else None
+        super().__init__(
+            f"{len(self.errors)} errors",
+            first.position if first else None,
+        )
+
+    def render(self) -> str:
+        return "\n".join(e.render() for e in self.errors)

@@ -6,11 +6,12 @@ import itertools
 
 import numpy as np
 import pytest
+from semiotics.learning.transfer import symmetrize, transfer
 
-from learning.transfer import symmetrize, transfer
 from semiotics import LogicError, load
-from semiotics.inference import evaluate
-from semiotics.symmetry import symmetry_images
+from semiotics.logic.inference import evaluate
+from semiotics.network.mapping import build_mapping
+from semiotics.network.symmetry import symmetry_images
 from tests.conftest import ROOT
 
 BASE = """
@@ -83,7 +84,7 @@ def random_tables(mapping, seed):
 @pytest.mark.parametrize("method", ["average", "weighted"])
 def test_by_cell_correspondence_matches_the_oracle(method):
     model = load(BASE + "sign src { percept S1, S2, S3 }  sign dst { percept S1, E, N }")
-    m = model.mapping("src", "dst", mapping="by_cell")
+    m = build_mapping(evaluate(model), "src", "dst", mapping="by_cell")
     assert m.target_to_source == (0, 2, 1)
     q, c, init = random_tables(m, 1)
     np.testing.assert_allclose(transfer(q, c, m, method, init),
@@ -93,7 +94,7 @@ def test_by_cell_correspondence_matches_the_oracle(method):
 @pytest.mark.parametrize("method", ["average", "weighted"])
 def test_finer_source_readings_match_the_oracle(method):
     model = load(BASE + "sign src { percept F1, F2, F3 }  sign dst { percept S1, S2, S3 }")
-    m = model.mapping("src", "dst", mapping="by_cell")
+    m = build_mapping(evaluate(model), "src", "dst", mapping="by_cell")
     assert m.source_axes[1].alphabet == ("food", "empty", "wall", "rock")  # declaration order
     assert m.count(("@", "#", "F")) == 2  # obstacle generates wall and rock
     q, c, init = random_tables(m, 2)
@@ -103,7 +104,7 @@ def test_finer_source_readings_match_the_oracle(method):
 
 def test_finer_target_readings_take_the_coarser_source_values():
     model = load(BASE + "sign src { percept S1, S2, S3 }  sign dst { percept F1, F2, F3 }")
-    m = model.mapping("src", "dst", mapping="by_cell")
+    m = build_mapping(evaluate(model), "src", "dst", mapping="by_cell")
     assert m.count(("@", "W", "R")) == 1 == m.count(("@", "R", "F"))
     q, c, init = random_tables(m, 3)
     got = transfer(q, c, m, "average", init)
@@ -120,8 +121,8 @@ def test_finer_target_readings_take_the_coarser_source_values():
 def test_unmatched_broadcast_matches_the_oracle(method):
     model = load(BASE + "sign small { percept S1, S2 }  sign big { percept S1, S2, S3, S4 }")
     with pytest.raises(LogicError, match="no corresponding sensor"):
-        model.mapping("small", "big")
-    m = model.mapping("small", "big", unmatched="broadcast")
+        build_mapping(evaluate(model), "small", "big")
+    m = build_mapping(evaluate(model), "small", "big", unmatched="broadcast")
     assert m.unmatched_target_axes == (2, 3)
     q, c, init = random_tables(m, 4)
     got = transfer(q, c, m, method, init)
@@ -138,7 +139,7 @@ def test_actions_matched_by_move_match_the_oracle():
             "  sign west { action move(-1, 0) }  sign east { action move(1, 0) }  sign north { action move(0, -1) }"
             "  sign south { action move(0, 1) }  sign wait { action move(0, 0) }")
     model = load(text)
-    m = model.mapping("src", "dst", actions="by_move")
+    m = build_mapping(evaluate(model), "src", "dst", actions="by_move")
     assert np.array_equal(m.action_map, np.eye(5, dtype=bool))
     q, c, init = random_tables(m, 5)
     np.testing.assert_allclose(transfer(q, c, m, "average", init),
@@ -149,14 +150,14 @@ def test_actions_matched_by_move_match_the_oracle():
 def test_actions_must_be_the_five_moves():
     model = load(BASE + "sign src { percept S1, S2 }  sign jump { action move(2, 0) }")
     with pytest.raises(LogicError, match="exactly the five moves"):
-        model.mapping("src", "src")
+        build_mapping(evaluate(model), "src", "src")
 
 
 def test_symmetrized_experience_matches_a_loop_over_rotated_states():
     model = load(BASE + "sign cross { percept S1, S2, S3, S4, S5 }")
-    images = symmetry_images(model, "cross", "rotations")
+    images = symmetry_images(evaluate(model), "cross", "rotations")
     assert [i.name for i in images] == ["identity", "rot90", "rot180", "rot270"]
-    m = model.mapping("cross", "cross")
+    m = build_mapping(evaluate(model), "cross", "cross")
     q, c, _ = random_tables(m, 6)
     pooled_q, pooled_c = symmetrize(q, c, [(i.axes, i.actions) for i in images])
     cells = [(0, 0), (0, -1), (1, 0), (0, 1), (-1, 0)]
@@ -185,16 +186,16 @@ def test_symmetrized_experience_matches_a_loop_over_rotated_states():
 def test_an_agent_not_closed_under_rotations_is_an_error():
     model = load(BASE + "sign lopsided { percept S1, S2, S3 }")
     with pytest.raises(LogicError, match="not symmetric under rot90"):
-        symmetry_images(model, "lopsided", "rotations")
+        symmetry_images(evaluate(model), "lopsided", "rotations")
 
 
 def test_coarse_sensors_report_the_closest_readable_ancestor():
-    from worlds.foraging import ForagingWorld
-    from worlds.observe import build_observer
-    from worlds.rng import PyStream
+    from semiotics.worlds.foraging import ForagingWorld
+    from semiotics.worlds.observe import build_observer
+    from semiotics.worlds.rng import PyStream
 
     model = load(BASE + "sign dst { percept S1, S2, S3, S4, S5 }")
-    observer = build_observer(model, "dst", model.world("w"))
+    observer = build_observer(evaluate(model), "dst", model.world("w"))
     assert observer.axes[1][1] == ("food", "obstacle", "empty")
     world = ForagingWorld(observer.layout, PyStream(1))
     seen = set()
@@ -205,7 +206,7 @@ def test_coarse_sensors_report_the_closest_readable_ancestor():
 
 
 def test_renamed_sensors_by_cell_give_exactly_the_by_name_results():
-    from learning.experiment import run_experiment
+    from semiotics.learning.experiment import run_experiment
 
     model = load(ROOT / "examples" / "beyond.sign")
     a = run_experiment(model, "renamed_by_name", runs=3, steps=3000, episode=500)

@@ -8,6 +8,7 @@ import networkx as nx
 import pytest
 
 from semiotics.cli import main
+from semiotics.network.graph import build_network
 from tests.conftest import PAPER, ROOT
 
 
@@ -46,9 +47,9 @@ def test_graph_writes_each_format(capsys, tmp_path, fmt, paper_model):
     if fmt == "png":
         assert data.startswith(b"\x89PNG")
     elif fmt == "graphml":
-        assert nx.read_graphml(out_file).number_of_nodes() == paper_model.network.number_of_nodes() == 29
+        assert nx.read_graphml(out_file).number_of_nodes() == build_network(paper_model).number_of_nodes() == 29
     elif fmt == "gexf":
-        assert nx.read_gexf(out_file).number_of_nodes() == paper_model.network.number_of_nodes()
+        assert nx.read_gexf(out_file).number_of_nodes() == build_network(paper_model).number_of_nodes()
     else:
         assert len(data) > 100
 

@@ -1,16 +1,16 @@
-"""semiotics.datalog: semantics against a brute-force evaluator, and the checks."""
+"""semiotics.logic.datalog: semantics against a brute-force evaluator, and the checks."""
 
 import itertools
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from semiotics.grammar import parse
+from semiotics.grammar.syntax import Atom, Comparison, Const, Negation, Var
 
-from grammar import parse
-from grammar.syntax import Atom, Comparison, Const, Negation, Var
 from semiotics import LogicError, SignReferenceError, load
-from semiotics.datalog import compare
-from semiotics.inference import evaluate
+from semiotics.logic.datalog import compare
+from semiotics.logic.inference import evaluate
 
 # ---- a brute-force evaluator, independent of the engine -------------------------
 
@@ -81,7 +81,7 @@ def run_both(facts, strata_texts):
     strata = [rules_of(t) for t in strata_texts]
     expected = naive(facts, strata)
     clauses = tuple(r for stratum in strata for r in stratum)
-    from semiotics.specs import Fact
+    from semiotics.model.specs import Fact
 
     result = evaluate(None, clauses=clauses, facts=tuple(Fact(p, a) for p, a in facts), use_prelude=False)
     return expected, result

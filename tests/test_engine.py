@@ -1,17 +1,18 @@
-"""learning.engine: the compiled loop reproduces the reference exactly."""
+"""semiotics.learning.engine: the compiled loop reproduces the reference exactly."""
 
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from semiotics.learning.reference import run_reference
+from semiotics.learning.train import initial_tables, prepare_runs, run_engine
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.observe import build_observer
+from semiotics.worlds.rng import PyStream, run_seeds
 
-from learning.reference import run_reference
-from learning.train import initial_tables, prepare_runs, run_engine
 from semiotics import load
+from semiotics.logic.inference import evaluate
 from tests.conftest import PAPER
-from worlds.foraging import ForagingWorld
-from worlds.observe import build_observer
-from worlds.rng import PyStream, run_seeds
 
 MODEL = load(PAPER)
 STEPS = 3000
@@ -24,7 +25,7 @@ def test_engine_and_reference_give_identical_trajectories(agent, policy, update)
     base = MODEL.learner("greedy" if policy == "argmax" else "boltz")
     learner = replace(base, update=update, epsilon=0.1 if policy == "argmax" else 0.02)
     world = replace(MODEL.world("paper"), obstacles=12, food=40)
-    observer = build_observer(MODEL, agent, world)
+    observer = build_observer(evaluate(MODEL), agent, world)
     seeds = run_seeds(2024, 2)
     setup = prepare_runs(observer, learner, seeds)
     q0 = initial_tables(learner, observer.n_states, seeds)
@@ -47,7 +48,7 @@ def test_engine_and_reference_give_identical_trajectories(agent, policy, update)
 
 def test_ties_are_broken_at_random_in_both():
     learner = replace(MODEL.learner("greedy"), init=replace(MODEL.learner("greedy").init, kind="zeros"))
-    observer = build_observer(MODEL, "typeB", MODEL.world("paper"))
+    observer = build_observer(evaluate(MODEL), "typeB", MODEL.world("paper"))
     seeds = run_seeds(5, 1)
     setup = prepare_runs(observer, learner, seeds)
     q = np.zeros((1, observer.n_states, 5))
@@ -67,7 +68,7 @@ CONTENTS = load(PAPER.read_text() + "\ncentre_shows_contents.\n")
 @pytest.mark.parametrize("policy", ["argmax", "softmax"])
 def test_centre_showing_contents_is_identical_in_both_and_reads_food_on_arrival(policy):
     learner = CONTENTS.learner("greedy" if policy == "argmax" else "boltz")
-    observer = build_observer(CONTENTS, "typeB", CONTENTS.world("paper"))
+    observer = build_observer(evaluate(CONTENTS), "typeB", CONTENTS.world("paper"))
     assert observer.axes[0][1] == ("food", "empty") and observer.shape == (2, 3, 3, 3, 3)
     assert observer.arrival_bonus == -81  # food is reading 0, empty 1, stride 81
     seeds = run_seeds(31, 1)

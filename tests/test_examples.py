@@ -1,8 +1,8 @@
 """Every example file loads, and each of its experiments runs on a tiny budget."""
 
 import pytest
+from semiotics.learning.experiment import run_experiment
 
-from learning.experiment import run_experiment
 from semiotics import load
 from tests.conftest import ROOT
 

@@ -1,16 +1,18 @@
-"""learning.experiment: outputs, seeds, sources, interrupt and resume."""
+"""semiotics.learning.experiment: outputs, seeds, sources, interrupt and resume."""
 
 import json
 
 import numpy as np
 import pytest
+from semiotics.learning.experiment import ExperimentInterrupted, run_experiment
+from semiotics.learning.plots import read_curves_csv
+from semiotics.learning.tables import load_table, save_result
+from semiotics.learning.train import train
 
-from learning.experiment import ExperimentInterrupted, run_experiment
-from learning.plots import read_curves_csv
-from learning.tables import load_table, save_result
-from learning.train import train
 from semiotics import ConfigurationError, load
 from semiotics.cli import main
+from semiotics.logic.inference import evaluate
+from semiotics.network.mapping import build_mapping
 from tests.conftest import PAPER, ROOT
 
 SMALL = {"runs": 6, "steps": 3000, "episode": 500}
@@ -41,16 +43,16 @@ def test_outputs_are_written_and_consistent(model, tmp_path):
 
 
 def test_target_starts_from_the_baselines_initial_table_with_transferred_values(model):
-    from learning.train import initial_tables
-    from learning.transfer import transfer
-    from worlds.rng import phase_seed, run_seeds
+    from semiotics.learning.train import initial_tables
+    from semiotics.learning.transfer import transfer
+    from semiotics.worlds.rng import phase_seed, run_seeds
 
     result = run_experiment(model, "fig4", save_tables=True, **SMALL)
     q_target, counts_target = result.tables["target"]
     q_base, counts_base = result.tables["baseline"]
     q_source, counts_source = result.tables["source"]
     init = initial_tables(model.learner("greedy"), 81, run_seeds(phase_seed(4, 1), 6)).reshape(q_base.shape)
-    mapping = model.mapping("typeA", "typeB")
+    mapping = build_mapping(evaluate(model), "typeA", "typeB")
     for i in range(6):
         start = transfer(q_source[i], counts_source[i], mapping, "average", init[i])
         assert not np.array_equal(start, init[i])  # the transfer wrote something
@@ -156,7 +158,7 @@ def test_packaged_paper_file_is_the_example():
 
 
 def test_probability_of_improvement_intervals_stay_within_0_and_1():
-    from learning.metrics import compare_arms
+    from semiotics.learning.metrics import compare_arms
 
     rng = np.random.default_rng(0)
     result = compare_arms(rng.integers(0, 50, (3, 20)), rng.integers(0, 50, (3, 20)))

@@ -1,15 +1,15 @@
-"""worlds.foraging and worlds.grid: the dynamics' properties, on the reference."""
+"""semiotics.worlds.foraging and semiotics.worlds.grid: the dynamics' properties, on the reference."""
 
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.grid import generate, make_layout
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR, MOVES
+from semiotics.worlds.rng import PyStream
 
-from semiotics.specs import WorldSpec
-from worlds.foraging import ForagingWorld
-from worlds.grid import generate, make_layout
-from worlds.objects import BORDER, EMPTY, FOOD, INTERIOR, MOVES
-from worlds.rng import PyStream
+from semiotics.model.specs import WorldSpec
 
 WORLD = WorldSpec("w", 15, 15, food=100)
 

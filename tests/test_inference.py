@@ -1,10 +1,10 @@
-"""semiotics.inference: queries, proofs (explain) and failures (whynot)."""
+"""semiotics.logic.inference: queries, proofs (explain) and failures (whynot)."""
 
 import pytest
+from semiotics.grammar.syntax import Atom, Const
 
-from grammar.syntax import Atom, Const
 from semiotics import SemioticsError, load
-from semiotics.inference import Proof, evaluate, parse_atom
+from semiotics.logic.inference import Proof, evaluate, parse_atom
 from tests.conftest import ROOT
 
 CHAIN = "\n".join(f"edge(n{i}, n{i + 1})." for i in range(30)) + """
@@ -128,7 +128,7 @@ def test_provenance_off_gives_the_same_facts():
 def test_paper_correspondence_proof_cites_the_prelude_and_the_file(paper_model):
     proof = evaluate(paper_model).explain("corresponds(typeB, S2, typeA, S2)")
     lines = proof.render().splitlines()
-    prelude = (ROOT / "semiotics" / "prelude.sign").read_text().splitlines()
+    prelude = (ROOT / "semiotics" / "logic" / "prelude.sign").read_text().splitlines()
     rule_line = next(i for i, line in enumerate(prelude, 1) if line.startswith("corresponds(?ta, ?x, ?sa, ?x)"))
     assert lines[0].endswith(f"[prelude.sign:{rule_line}:1]")
     assert lines[1].strip().startswith("percept(typeB, S2)  fact  [") and lines[1].endswith("paper.sign:29:26]")

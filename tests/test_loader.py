@@ -1,4 +1,4 @@
-"""semiotics.loader: validation errors, includes and the facts signs stand for."""
+"""semiotics.model.loader: validation errors, includes and the facts signs stand for."""
 
 import pytest
 
@@ -102,7 +102,7 @@ def test_includes_resolve_relative_to_the_including_file(monkeypatch, tmp_path):
 
 
 def test_paper_sample_produces_exactly_the_documented_facts(paper_model):
-    from grammar.syntax import Text
+    from semiotics.grammar.syntax import Text
 
     facts = {(f.predicate, f.args) for f in paper_model.facts}
     expected = set()

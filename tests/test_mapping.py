@@ -1,4 +1,4 @@
-"""semiotics.mapping: correspondences, generates, and the tensor form."""
+"""semiotics.network.mapping: correspondences, generates, and the tensor form."""
 
 import itertools
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from semiotics import LogicError, load
-from semiotics.inference import evaluate
+from semiotics.logic.inference import evaluate
+from semiotics.network.mapping import build_mapping
 
 PAPER_SENSORS_B = ["S1", "S2", "S3", "S4", "S5"]
 
@@ -17,7 +18,7 @@ def test_typeB_sensors_correspond_to_themselves_in_typeA(paper_model):
 
 
 def test_alphabets_follow_the_prelude(paper_model):
-    m = paper_model.mapping("typeA", "typeB")
+    m = build_mapping(evaluate(paper_model), "typeA", "typeB")
     assert m.source_axes[0].alphabet == ("agent",)
     assert all(a.alphabet == ("food", "obstacle", "empty") for a in m.source_axes[1:])
     assert m.source_axes[1].labels == ("F", "#", "0")
@@ -26,7 +27,7 @@ def test_alphabets_follow_the_prelude(paper_model):
 
 
 def test_every_typeB_state_generates_81_agreeing_typeA_states_covering_all_once(paper_model):
-    m = paper_model.mapping("typeA", "typeB")
+    m = build_mapping(evaluate(paper_model), "typeA", "typeB")
     seen = []
     for target in m.target_states():
         generated = list(m.generates(target))
@@ -37,7 +38,7 @@ def test_every_typeB_state_generates_81_agreeing_typeA_states_covering_all_once(
 
 
 def test_tensor_form_agrees_with_the_enumeration_for_every_target_state(paper_model):
-    m = paper_model.mapping("typeA", "typeB")
+    m = build_mapping(evaluate(paper_model), "typeA", "typeB")
     source_index = {s: i for i, s in enumerate(itertools.product(*(a.alphabet for a in m.source_axes)))}
     ids = np.arange(m.source_size).reshape(m.source_shape)
     moved = np.transpose(ids, m.source_permutation())
@@ -50,23 +51,23 @@ def test_tensor_form_agrees_with_the_enumeration_for_every_target_state(paper_mo
 
 
 def test_states_accept_labels_or_sign_names(paper_model):
-    m = paper_model.mapping("typeA", "typeB")
+    m = build_mapping(evaluate(paper_model), "typeA", "typeB")
     assert m.target_index("@,F,#,0,0") == m.target_index(("agent", "food", "obstacle", "empty", "empty")) == (0, 0, 1, 2, 2)
 
 
 def test_a_target_sensor_without_partner_is_a_positioned_error(paper_model):
     with pytest.raises(LogicError) as info:
-        paper_model.mapping("typeB", "typeA")
+        build_mapping(evaluate(paper_model), "typeB", "typeA")
     assert info.value.message == "target sensor 'S6' of 'typeA' has no corresponding sensor in 'typeB'"
     assert info.value.position.line == 23 and info.value.position.column == 33
 
 
 def test_problem_space_agent_has_no_sensors_to_match(paper_model):
     with pytest.raises(LogicError, match="problem-space agent"):
-        paper_model.mapping("typeA", "xy")
+        build_mapping(evaluate(paper_model), "typeA", "xy")
 
 
 def test_a_file_can_add_correspondence_rules():
     text = open("examples/paper.sign").read() + "\nsign C { percept cell(0, 0) }\nsign tiny { percept C }\ncorresponds(tiny, C, typeA, S1).\n"
-    m = load(text).mapping("typeA", "tiny")
+    m = build_mapping(evaluate(load(text)), "typeA", "tiny")
     assert m.target_to_source == (0,) and m.count(("agent",)) == 3 ** 8

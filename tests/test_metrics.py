@@ -1,10 +1,9 @@
-"""learning.metrics: each definition on cases small enough to check by hand."""
+"""semiotics.learning.metrics: each definition on cases small enough to check by hand."""
 
 import numpy as np
 import pytest
 from scipy import stats
-
-from learning.metrics import (
+from semiotics.learning.metrics import (
     arm_metrics,
     compare_arms,
     iqm,

@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from semiotics import Model, SemioticsError, SignReferenceError, load
-from semiotics.formatting import format_model
+from semiotics.model.formatting import format_model
 from tests.conftest import PAPER
 
 

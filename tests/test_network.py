@@ -1,16 +1,16 @@
-"""semiotics.network: the semantic network and its exports."""
+"""semiotics.network.graph: the semantic network and its exports."""
 
 import io
 import json
 
 import networkx as nx
 
-from semiotics.network import add_derived, to_dot, to_json
-from semiotics.specs import Fact
+from semiotics.model.specs import Fact
+from semiotics.network.graph import add_derived, build_network, to_dot, to_json
 
 
 def test_nodes_carry_their_kind(paper_model):
-    net = paper_model.network
+    net = build_network(paper_model)
     assert isinstance(net, nx.MultiDiGraph)
     kinds = nx.get_node_attributes(net, "kind")
     assert kinds["typeA"] == "agent" and kinds["S3"] == "sensor" and kinds["food"] == "object"
@@ -23,7 +23,7 @@ def test_nodes_carry_their_kind(paper_model):
 
 
 def test_binary_facts_are_edges_keyed_by_relation_with_positions(paper_model):
-    net = paper_model.network
+    net = build_network(paper_model)
     percepts = sorted(b for a, b, k in net.edges("typeB", keys=True) if k == "percept")
     assert percepts == ["S1", "S2", "S3", "S4", "S5"]
     edge = net.edges["typeB", "S3", "percept"]
@@ -34,21 +34,21 @@ def test_binary_facts_are_edges_keyed_by_relation_with_positions(paper_model):
 
 
 def test_every_binary_fact_is_an_edge(paper_model):
-    net = paper_model.network
+    net = build_network(paper_model)
     binary = [f for f in paper_model.facts if len(f.args) == 2]
     fact_edges = [(a, b, k) for a, b, k, d in net.edges(keys=True, data=True) if d.get("position")]
     assert len(fact_edges) == len(binary)
 
 
 def test_derived_edges_are_marked(paper_model):
-    out = add_derived(paper_model.network, [Fact("shares", ("typeB", "typeA")), Fact("is_a", ("food", "object"))])
+    out = add_derived(build_network(paper_model), [Fact("shares", ("typeB", "typeA")), Fact("is_a", ("food", "object"))])
     assert out.edges["typeB", "typeA", "shares"]["derived"] is True
     assert out.edges["food", "object", "is_a"]["derived"] is False
-    assert not paper_model.network.has_edge("typeB", "typeA")
+    assert not build_network(paper_model).has_edge("typeB", "typeA")
 
 
 def test_exports_read_back(paper_model):
-    net = paper_model.network
+    net = build_network(paper_model)
     buffer = io.BytesIO()
     nx.write_graphml(net, buffer)
     back = nx.read_graphml(io.BytesIO(buffer.getvalue()), force_multigraph=True)

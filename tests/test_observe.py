@@ -1,15 +1,16 @@
-"""worlds.observe: readings, state indexes and the table shapes."""
+"""semiotics.worlds.observe: readings, state indexes and the table shapes."""
 
 from dataclasses import replace
 
 import pytest
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
+from semiotics.worlds.observe import build_observer
+from semiotics.worlds.rng import PyStream
 
 from semiotics import LogicError, load
+from semiotics.logic.inference import evaluate
 from tests.conftest import PAPER
-from worlds.foraging import ForagingWorld
-from worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
-from worlds.observe import build_observer
-from worlds.rng import PyStream
 
 MODEL = load(PAPER)
 NAMES = {EMPTY: "empty", BORDER: "obstacle", INTERIOR: "obstacle", FOOD: "food"}
@@ -17,15 +18,15 @@ NAMES = {EMPTY: "empty", BORDER: "obstacle", INTERIOR: "obstacle", FOOD: "food"}
 
 def test_table_shapes_follow_the_alphabets():
     world = MODEL.world("paper")
-    assert build_observer(MODEL, "typeB", world).shape == (1, 3, 3, 3, 3)
-    assert build_observer(MODEL, "typeA", world).n_states == 6561
-    assert build_observer(MODEL, "xy", world).shape == (15, 15)
+    assert build_observer(evaluate(MODEL), "typeB", world).shape == (1, 3, 3, 3, 3)
+    assert build_observer(evaluate(MODEL), "typeA", world).n_states == 6561
+    assert build_observer(evaluate(MODEL), "xy", world).shape == (15, 15)
 
 
 @pytest.mark.parametrize("agent", ["typeA", "typeB"])
 def test_observation_matches_the_grid(agent):
     world_spec = replace(MODEL.world("paper"), obstacles=15)
-    observer = build_observer(MODEL, agent, world_spec)
+    observer = build_observer(evaluate(MODEL), agent, world_spec)
     world = ForagingWorld(observer.layout, PyStream(8))
     policy = PyStream(9)
     for _ in range(2000):
@@ -41,13 +42,13 @@ def test_observation_matches_the_grid(agent):
 
 
 def test_first_sensor_is_the_most_significant_axis():
-    observer = build_observer(MODEL, "typeB", MODEL.world("paper"))
+    observer = build_observer(evaluate(MODEL), "typeB", MODEL.world("paper"))
     assert observer.strides.tolist() == [81, 27, 9, 3, 1]
     assert observer.readings(1) == ("agent", "food", "food", "food", "obstacle")
 
 
 def test_problem_space_agent_observes_its_cell():
-    observer = build_observer(MODEL, "xy", MODEL.world("paper"))
+    observer = build_observer(evaluate(MODEL), "xy", MODEL.world("paper"))
     world = ForagingWorld(observer.layout, PyStream(3))
     x, y = world.position()
     assert observer.index(world.grid, world.agent) == x * 15 + y
@@ -57,7 +58,7 @@ def test_a_sensor_that_cannot_read_what_the_world_shows_is_an_error():
     # Food shown as the agent's own sign: no sensor but the centre reads "@".
     model = load(PAPER.read_text().replace("world paper {", "world paper {\n    food_sign agent"))
     with pytest.raises(LogicError) as info:
-        build_observer(model, "typeB", model.world("paper"))
+        build_observer(evaluate(model), "typeB", model.world("paper"))
     assert info.value.message == "sensor 'S2' of 'typeB' cannot read 'agent' (food), which world 'paper' can show it"
     assert info.value.position.line == 29
 
@@ -65,5 +66,5 @@ def test_a_sensor_that_cannot_read_what_the_world_shows_is_an_error():
 def test_interior_obstacles_can_be_their_own_sign():
     text = PAPER.read_text().replace("world paper {", 'sign rock { name "R" }\nworld paper {\n    interior rock\n    obstacles 3')
     model = load(text)
-    observer = build_observer(model, "typeB", model.world("paper"))
+    observer = build_observer(evaluate(model), "typeB", model.world("paper"))
     assert observer.axes[1][1] == ("food", "obstacle", "empty", "rock")

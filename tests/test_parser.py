@@ -1,9 +1,10 @@
-"""grammar.parser: the language's syntax, positions and syntax errors."""
+"""semiotics.grammar.parser: the language's syntax, positions and syntax errors."""
 
 import pytest
+from semiotics.grammar import parse
+from semiotics.grammar import syntax as ast
 
-from grammar import SignSyntaxError, parse
-from grammar import syntax as ast
+from semiotics.errors import SignSyntaxError
 from tests.conftest import PAPER
 
 

@@ -1,20 +1,21 @@
-"""worlds.render and 'semiotics render'."""
+"""semiotics.worlds.render and 'semiotics render'."""
 
 import numpy as np
 import pytest
+from semiotics.learning.tables import save_result
+from semiotics.learning.train import train
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.observe import build_observer
+from semiotics.worlds.render import render_text, rgb_array
+from semiotics.worlds.rng import PyStream
 
-from learning.tables import save_result
-from learning.train import train
 from semiotics.cli import main
+from semiotics.logic.inference import evaluate
 from tests.conftest import PAPER
-from worlds.foraging import ForagingWorld
-from worlds.observe import build_observer
-from worlds.render import render_text, rgb_array
-from worlds.rng import PyStream
 
 
 def test_text_and_frames_show_the_world(paper_model):
-    observer = build_observer(paper_model, "typeB", paper_model.world("paper"))
+    observer = build_observer(evaluate(paper_model), "typeB", paper_model.world("paper"))
     world = ForagingWorld(observer.layout, PyStream(0))
     text = render_text(world.grid, world.agent, observer.layout)
     rows = text.splitlines()

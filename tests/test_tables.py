@@ -1,12 +1,13 @@
-"""learning.tables: save/load round trip and refusal of bad tables."""
+"""semiotics.learning.tables: save/load round trip and refusal of bad tables."""
 
 import numpy as np
 import pytest
+from semiotics.learning.tables import load_table, save_result, save_table
+from semiotics.learning.train import train
+from semiotics.worlds.observe import build_observer
 
-from learning.tables import load_table, save_result, save_table
-from learning.train import train
 from semiotics import DataError
-from worlds.observe import build_observer
+from semiotics.logic.inference import evaluate
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +18,7 @@ def result(paper_model):
 def test_round_trip_keeps_arrays_and_description(tmp_path, result, paper_model):
     path = tmp_path / "t.npz"
     save_result(path, result, run=1)
-    observer = build_observer(paper_model, "typeB", paper_model.world("paper"))
+    observer = build_observer(evaluate(paper_model), "typeB", paper_model.world("paper"))
     table = load_table(path, observer)
     assert np.array_equal(table.q, result.q[1]) and np.array_equal(table.counts, result.counts[1])
     assert table.agent == "typeB" and table.sensors == ("S1", "S2", "S3", "S4", "S5")
@@ -33,7 +34,7 @@ def _render(err):
 def test_a_table_for_other_sensors_is_rejected(tmp_path, result, paper_model):
     path = tmp_path / "b.npz"
     save_result(path, result, run=0)
-    observer_a = build_observer(paper_model, "typeA", paper_model.world("paper"))
+    observer_a = build_observer(evaluate(paper_model), "typeA", paper_model.world("paper"))
     with pytest.raises(DataError) as err:
         load_table(path, observer_a)
     assert _render(err) == f"{path}: error: the table is for typeB (S1, S2, S3, S4, S5), not for typeA (S1, S2, S3, S4, S5, S6, S7, S8, S9)"

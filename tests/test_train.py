@@ -1,9 +1,9 @@
-"""learning.train: determinism, jobs, initial tables, learning sanity."""
+"""semiotics.learning.train: determinism, jobs, initial tables, learning sanity."""
 
 import numpy as np
 import pytest
+from semiotics.learning.train import train
 
-from learning.train import train
 from semiotics import ConfigurationError, DataError
 
 
@@ -62,8 +62,8 @@ def test_a_typeA_argmax_learner_improves_over_100k_steps(paper_model):
 
 
 def test_initial_tables_are_a_pure_function_of_the_seeds(paper_model):
-    from learning.train import initial_tables
-    from worlds.rng import run_seeds
+    from semiotics.learning.train import initial_tables
+    from semiotics.worlds.rng import run_seeds
 
     seeds = run_seeds(3, 2)
     first = initial_tables(paper_model.learner("greedy"), 81, seeds)

@@ -1,12 +1,14 @@
-"""learning.transfer: the array transfer equals a brute-force loop over generates."""
+"""semiotics.learning.transfer: the array transfer equals a brute-force loop over generates."""
 
 import itertools
 
 import numpy as np
 import pytest
+from semiotics.learning.transfer import aggregate, transfer
 
-from learning.transfer import aggregate, transfer
 from semiotics import ConfigurationError, DataError, load
+from semiotics.logic.inference import evaluate
+from semiotics.network.mapping import build_mapping
 from tests.conftest import PAPER
 
 
@@ -33,7 +35,7 @@ def brute_force(q, counts, mapping, method, initial):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("zero_fraction", [0.0, 0.7, 0.995])
 def test_array_transfer_equals_brute_force(method, seed, zero_fraction, paper_model):
-    m = paper_model.mapping("typeA", "typeB")
+    m = build_mapping(evaluate(paper_model), "typeA", "typeB")
     rng = np.random.default_rng(seed)
     shape = m.source_shape + (5,)
     q = rng.normal(size=shape)
@@ -48,7 +50,7 @@ def test_array_transfer_equals_brute_force(method, seed, zero_fraction, paper_mo
 
 def test_transfer_with_reordered_sensors_matches_brute_force():
     text = PAPER.read_text() + "\nsign twisted { percept S4, S1, S3 }\n"
-    m = load(text).mapping("typeA", "twisted")
+    m = build_mapping(evaluate(load(text)), "typeA", "twisted")
     rng = np.random.default_rng(3)
     q = rng.normal(size=m.source_shape + (5,))
     counts = rng.integers(0, 3, size=q.shape)
@@ -57,7 +59,7 @@ def test_transfer_with_reordered_sensors_matches_brute_force():
 
 
 def test_transfer_checks_its_inputs(paper_model):
-    m = paper_model.mapping("typeA", "typeB")
+    m = build_mapping(evaluate(paper_model), "typeA", "typeB")
     with pytest.raises(ConfigurationError):
         transfer(np.zeros(m.source_shape + (5,)), np.zeros(m.source_shape + (5,)), m, "median")
     with pytest.raises(DataError, match="must have shape"):
@@ -72,7 +74,7 @@ def test_aggregate_weights_by_counts():
 
 
 def test_counting_nonzero_values_matches_brute_force(paper_model):
-    m = paper_model.mapping("typeA", "typeB")
+    m = build_mapping(evaluate(paper_model), "typeA", "typeB")
     rng = np.random.default_rng(9)
     q = rng.normal(size=m.source_shape + (5,)) * (rng.random(m.source_shape + (5,)) < 0.5)
     counts = rng.integers(0, 3, size=q.shape)

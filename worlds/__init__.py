@@ -1,1 +1,1 @@
-"""Foraging grid worlds."""
+"""The worlds stage: the foraging grid, its actions, the compiled step and observation, rendering."""

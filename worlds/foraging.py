@@ -9,10 +9,9 @@ agent's cell).
 from __future__ import annotations
 
 import numpy as np
-
-from worlds.grid import Generated, Layout, generate
-from worlds.objects import BORDER, EMPTY, FOOD, INTERIOR, MOVES
-from worlds.rng import PyStream
+from semiotics.worlds.grid import Generated, Layout, generate
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR, MOVES
+from semiotics.worlds.rng import PyStream
 
 __all__ = ["ForagingWorld"]
 
@@ -22,8 +21,8 @@ class ForagingWorld:
 
     Examples
     --------
-    >>> from semiotics.specs import WorldSpec
-    >>> from worlds.grid import make_layout
+    >>> from semiotics.model.specs import WorldSpec
+    >>> from semiotics.worlds.grid import make_layout
     >>> world = ForagingWorld(make_layout(WorldSpec("w", 5, 5, food=3)), PyStream(1))
     >>> int((world.grid == FOOD).sum())
     3

@@ -17,5 +17,5 @@ AGENT = 4  # never stored in the grid: only what the centre of the agent's cell 
 #: Code -> what it is.
 CODES = {EMPTY: "empty", BORDER: "border obstacle", INTERIOR: "interior obstacle", FOOD: "food", AGENT: "agent"}
 
-# The actions are the sign model's (semiotics.specs): 0 left, 1 right, 2 up, 3 down, 4 stay.
-from semiotics.specs import ACTION_NAMES, MOVES, N_ACTIONS  # noqa: E402
+# The actions are the sign model's (semiotics.model.specs): 0 left, 1 right, 2 up, 3 down, 4 stay.
+from semiotics.model.specs import ACTION_NAMES, MOVES, N_ACTIONS  # noqa: E402

@@ -13,15 +13,14 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+from semiotics.worlds.grid import Layout, make_layout
+from semiotics.worlds.objects import AGENT, BORDER, CODES, EMPTY, FOOD, INTERIOR
 
-from grammar.errors import LogicError
-from semiotics.specs import WorldSpec
-from worlds.grid import Layout, make_layout
-from worlds.objects import AGENT, BORDER, CODES, EMPTY, FOOD, INTERIOR
+from semiotics.errors import LogicError
+from semiotics.model.specs import WorldSpec
 
 if TYPE_CHECKING:
-    from semiotics.inference import Interpretation
-    from semiotics.model import Model
+    from semiotics.logic.inference import Interpretation
 
 __all__ = ["Observer", "build_observer"]
 
@@ -115,8 +114,8 @@ def _readable(role: str, alphabet: tuple[str, ...], parents: dict[str, list[str]
     return None
 
 
-def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: Interpretation | None = None) -> Observer:
-    """The observer of ``agent`` in ``world``.
+def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec) -> Observer:
+    """The observer of ``agent`` in ``world``, from the model's interpretation.
 
     Raises
     ------
@@ -124,11 +123,10 @@ def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: I
         When a sensor cannot read something the world can show it (its
         alphabet, from ``reads``, lacks that object sign).
     """
-    from semiotics.inference import evaluate
-    from semiotics.mapping import alphabet
+    from semiotics.network.mapping import alphabet
 
+    model = interpretation.require_model()
     sign = model.agent(agent)
-    interpretation = interpretation or evaluate(model)
     if sign.coordinates:
         layout = make_layout(world, 1)
         axes = (("x", tuple(str(x) for x in range(world.width))), ("y", tuple(str(y) for y in range(world.height))))
@@ -148,7 +146,7 @@ def build_observer(model: Model, agent: str, world: WorldSpec, interpretation: I
     centre_axes: list[tuple[int, int]] = []  # (axis, food reading - empty reading)
     lookup = np.full((len(cells), 5), -1, dtype=np.int64)
     for k, (sensor, (dx, dy)) in enumerate(zip(sign.sensors, cells, strict=True)):
-        axis = alphabet(model, interpretation, sensor)
+        axis = alphabet(interpretation, sensor)
         sensor_axes.append((sensor, axis.alphabet))
         centre = (dx, dy) == (0, 0)
         for code, role in roles.items():

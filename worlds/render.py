@@ -11,9 +11,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-
-from worlds.grid import Layout
-from worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
+from semiotics.worlds.grid import Layout
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
 
 __all__ = ["render_text", "rgb_array", "world_png", "state_png", "animation_gif", "SYMBOLS", "COLOURS"]
 
@@ -33,9 +32,9 @@ def render_text(grid: np.ndarray, agent: int, layout: Layout, colour: bool = Fal
 
     Examples
     --------
-    >>> from semiotics.specs import WorldSpec
-    >>> from worlds.grid import generate, make_layout
-    >>> from worlds.rng import PyStream
+    >>> from semiotics.model.specs import WorldSpec
+    >>> from semiotics.worlds.grid import generate, make_layout
+    >>> from semiotics.worlds.rng import PyStream
     >>> layout = make_layout(WorldSpec("w", 4, 2, food=2))
     >>> g = generate(layout, PyStream(0))
     >>> print(render_text(g.grid, g.agent, layout))
@@ -85,7 +84,7 @@ def rgb_array(grid: np.ndarray, agent: int, layout: Layout, cell: int = 16) -> n
 def _figure_png(image: np.ndarray, title: str) -> bytes:
     import matplotlib.pyplot as plt
 
-    from semiotics.draw import figure_png
+    from semiotics.figures import figure_png
 
     fig, ax = plt.subplots(figsize=(5, 5 * image.shape[0] / image.shape[1] + 0.4))
     ax.imshow(image, interpolation="nearest")

@@ -6,18 +6,13 @@ import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-import networkx as nx
-
-from grammar.errors import SemioticsError, SignReferenceError
-from grammar.syntax import Clause, Query
-from semiotics.loader import build_model_parts, read_statements
-from semiotics.settings import did_you_mean
-from semiotics.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
-
-if TYPE_CHECKING:
-    from semiotics.mapping import Mapping
+from semiotics.errors import SemioticsError, SignReferenceError
+from semiotics.grammar.syntax import Clause, Query
+from semiotics.model.loader import build_model_parts, read_statements
+from semiotics.model.settings import did_you_mean
+from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
 
 __all__ = ["Model", "load"]
 
@@ -56,6 +51,10 @@ class Model:
     @cached_property
     def _signs_by_name(self) -> dict[str, Sign]:
         return {s.name: s for s in self.signs}
+
+    def find_sign(self, name: str) -> Sign | None:
+        """The sign called ``name``, or None when there is none."""
+        return self._signs_by_name.get(name)
 
     @property
     def rules(self) -> tuple[Clause, ...]:
@@ -116,14 +115,6 @@ class Model:
         """The experiment block called ``name``."""
         return self._named(self.experiments, name, "experiment")  # type: ignore[no-any-return]
 
-    # ---- derived views ------------------------------------------------------
-    @cached_property
-    def network(self) -> nx.MultiDiGraph:
-        """The semantic network (see :func:`semiotics.network.build_network`)."""
-        from semiotics.network import build_network
-
-        return build_network(self)
-
     def summary(self) -> dict[str, int]:
         """Counts of what the file holds, as ``semiotics check`` prints them."""
         return {
@@ -138,12 +129,6 @@ class Model:
             "experiments": len(self.experiments),
         }
 
-    def mapping(self, source: str, target: str, **options: Any) -> Mapping:
-        """The correspondence between two agents' states (see :func:`semiotics.mapping.build_mapping`
-        for the options ``mapping``, ``unmatched`` and ``actions``)."""
-        from semiotics.mapping import build_mapping
-
-        return build_mapping(self, source, target, **options)
 
 
 def _looks_like_path(value: str) -> bool:

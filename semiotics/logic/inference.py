@@ -13,10 +13,10 @@ from dataclasses import dataclass
 from importlib import resources
 from typing import TYPE_CHECKING, Any
 
-from grammar.errors import SemioticsError, SignSyntaxError
-from grammar.parser import parse
-from grammar.syntax import Atom, Clause, Comparison, Const, Negation, Position, Text, Var, format_value
-from semiotics.datalog import (
+from semiotics.errors import SemioticsError, SignSyntaxError
+from semiotics.grammar.parser import parse
+from semiotics.grammar.syntax import Atom, Clause, Comparison, Const, Negation, Text, Var, format_value
+from semiotics.logic.datalog import (
     Database,
     check_arities,
     compare,
@@ -25,7 +25,8 @@ from semiotics.datalog import (
     ground_atoms,
     unknown_predicate,
 )
-from semiotics.specs import Fact
+from semiotics.model.specs import Fact
+from semiotics.positions import Position
 
 if TYPE_CHECKING:
     from semiotics.model import Model
@@ -38,7 +39,7 @@ PRELUDE_NAME = "prelude.sign"
 @functools.lru_cache(maxsize=1)
 def prelude() -> tuple[Clause, ...]:
     """The framework's rules (``semiotics/prelude.sign``, shipped with the package)."""
-    text = resources.files("semiotics").joinpath(PRELUDE_NAME).read_text("utf-8")
+    text = resources.files("semiotics.logic").joinpath(PRELUDE_NAME).read_text("utf-8")
     return tuple(s for s in parse(text, PRELUDE_NAME).statements if isinstance(s, Clause))
 
 
@@ -156,6 +157,12 @@ class Interpretation:
         self.rules = rules
         self.arities = arities
 
+    def require_model(self) -> Model:
+        """The model this interpretation is of (an error for one built from bare clauses)."""
+        if self.model is None:
+            raise SemioticsError("this interpretation was built without a model")
+        return self.model
+
     # ---- facts ----------------------------------------------------------
     def facts(self, predicate: str) -> set[tuple[Any, ...]]:
         """Every tuple of ``predicate`` (given and derived)."""
@@ -176,7 +183,7 @@ class Interpretation:
             raise unknown_predicate(atom.predicate, self.arities, atom.position)
         arity = self.arities.get(atom.predicate)
         if arity is not None and arity != atom.arity:
-            from grammar.errors import LogicError
+            from semiotics.errors import LogicError
 
             raise LogicError(
                 f"'{atom.predicate}' takes {arity} argument{'s' * (arity != 1)}, not {atom.arity}",
@@ -373,7 +380,7 @@ def _note(literal: Negation | Comparison, variables: dict[str, int], row: tuple[
 def undefined_predicates(model: Model) -> list[tuple[str, Position | None, str | None]]:
     """Predicates a rule body uses that no fact, rule or prelude relation defines:
     (name, where it is used, the closest defined name)."""
-    from semiotics.settings import closest
+    from semiotics.model.settings import closest
 
     defined = {f.predicate for f in model.facts} | {c.head.predicate for c in model.clauses}
     defined |= {c.head.predicate for c in prelude()}

@@ -10,15 +10,15 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from grammar.errors import (
+from semiotics.errors import (
     ConfigurationError,
     ErrorGroup,
     LogicError,
     SemioticsError,
     SignReferenceError,
 )
-from grammar.parser import parse
-from grammar.syntax import (
+from semiotics.grammar.parser import parse
+from semiotics.grammar.syntax import (
     Block,
     CellPercept,
     Clause,
@@ -31,13 +31,13 @@ from grammar.syntax import (
     SignDecl,
     Statement,
 )
-from semiotics.settings import (
+from semiotics.model.settings import (
     did_you_mean,
     experiment_from_block,
     learner_from_block,
     world_from_block,
 )
-from semiotics.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
+from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
 
 __all__ = ["read_statements", "build_model_parts", "sign_facts", "raise_collected"]
 
@@ -199,7 +199,7 @@ def sign_facts(signs: Iterable[Sign]) -> list[Fact]:
 
     Examples
     --------
-    >>> from semiotics.specs import Sign
+    >>> from semiotics.model.specs import Sign
     >>> [str(f) for f in sign_facts([Sign("S1", "sensor", cell=(0, 0))])]
     ['sign(S1)', 'sensor(S1)', 'cell(S1, 0, 0)']
     """

@@ -8,11 +8,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from grammar.errors import ConfigurationError
-from grammar.syntax import Atom, Const, Text, Var, format_value
-from semiotics.cli import _out, command, table
+from semiotics.cli.output import Command, out, table
+from semiotics.errors import ConfigurationError
+from semiotics.grammar.syntax import Atom, Const, Text, Var, format_value
 
-__all__: list[str] = []
+__all__ = ["COMMANDS"]
 
 
 def _show(value: Any) -> str:
@@ -39,9 +39,8 @@ def _query_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
-@command("query", "answer queries over the semantic network, with proofs (--explain) or failures (--whynot)", _query_args)
 def _query(args: argparse.Namespace) -> int:
-    from semiotics.inference import evaluate, parse_atom
+    from semiotics.logic.inference import evaluate, parse_atom
     from semiotics.model import load
 
     model = load(Path(args.file))
@@ -59,7 +58,7 @@ def _query(args: argparse.Namespace) -> int:
                                              "literal": r.literal, "explanation": r.explanation}
                                             for r in report.reasons]})
             else:
-                _out(report.render() + "\n")
+                out(report.render() + "\n")
             continue
         answers = interpretation.query(atom)
         if args.json:
@@ -69,22 +68,22 @@ def _query(args: argparse.Namespace) -> int:
                 entry["proofs"] = [interpretation.explain(_instantiate(atom, a)).render() for a in answers]
             results.append(entry)
             continue
-        _out(f"query {atom}.\n")
+        out(f"query {atom}.\n")
         if args.explain:
             for answer in answers:
-                _out(interpretation.explain(_instantiate(atom, answer)).render() + "\n")
+                out(interpretation.explain(_instantiate(atom, answer)).render() + "\n")
             if not answers:
-                _out("  no answers\n")
+                out("  no answers\n")
             continue
         names = list(dict.fromkeys(atom.variables()))
         if not names:
-            _out("  yes\n" if answers else "  no\n")
+            out("  yes\n" if answers else "  no\n")
         elif not answers:
-            _out("  no answers\n")
+            out("  no answers\n")
         else:
-            _out(table([[_show(a[n]) for n in names] for a in answers], [f"?{n}" for n in names]))
+            out(table([[_show(a[n]) for n in names] for a in answers], [f"?{n}" for n in names]))
     if args.json:
-        _out(json.dumps(results, indent=2) + "\n")
+        out(json.dumps(results, indent=2) + "\n")
     return 0
 
 
@@ -111,13 +110,14 @@ def _mapping_options(p: argparse.ArgumentParser) -> None:
 
 
 def _mapping_of(args: argparse.Namespace) -> Any:
+    from semiotics.logic.inference import evaluate
     from semiotics.model import load
+    from semiotics.network.mapping import build_mapping
 
-    return load(Path(args.file)).mapping(args.source, args.target, mapping=args.mapping,
+    return build_mapping(evaluate(load(Path(args.file))), args.source, args.target, mapping=args.mapping,
                                          unmatched=args.unmatched, actions=args.actions)
 
 
-@command("generates", "list the source states a target state generates (s_b ⊆ s_a)", _generates_args)
 def _generates(args: argparse.Namespace) -> int:
     if args.limit is not None and args.limit < 0:
         raise ConfigurationError("--limit must be >= 0")
@@ -126,12 +126,12 @@ def _generates(args: argparse.Namespace) -> int:
         if not args.count:
             raise ConfigurationError("give --state READINGS, or --count for every target state")
         rows = [(",".join(mapping.labels(s, "target")), mapping.count(s)) for s in mapping.target_states()]
-        _out(table(rows, (f"{args.target} state", f"{args.source} states")))
-        _out(f"{len(rows)} target states; {sum(n for _, n in rows)} source states in all "
+        out(table(rows, (f"{args.target} state", f"{args.source} states")))
+        out(f"{len(rows)} target states; {sum(n for _, n in rows)} source states in all "
              f"(of {mapping.source_size})\n")
         return 0
     if args.count:
-        _out(f"{mapping.count(args.state)}\n")
+        out(f"{mapping.count(args.state)}\n")
         return 0
     shown = 0
     for state in mapping.generates(args.state):
@@ -148,16 +148,17 @@ def _map_args(p: argparse.ArgumentParser) -> None:
     _mapping_options(p)
 
 
-@command("mapping", "print the axis-by-axis mapping between two agents, and the proofs that derived it", _map_args)
 def _mapping(args: argparse.Namespace) -> int:
-    from semiotics.inference import evaluate
+    from semiotics.logic.inference import evaluate
     from semiotics.model import load
 
     model = load(Path(args.file))
     interpretation = evaluate(model)
-    mapping = model.mapping(args.source, args.target, interpretation=interpretation, mapping=args.mapping,
+    from semiotics.network.mapping import build_mapping
+
+    mapping = build_mapping(interpretation, args.source, args.target, mapping=args.mapping,
                             unmatched=args.unmatched, actions=args.actions)
-    _out(mapping.describe() + "\n")
+    out(mapping.describe() + "\n")
     if args.explain:
         for k, axis in enumerate(mapping.target_axes):
             partner = mapping.target_to_source[k]
@@ -165,11 +166,17 @@ def _mapping(args: argparse.Namespace) -> int:
                 continue
             source = mapping.source_axes[partner].sensor
             fact = f"{mapping.relation}({args.target}, {axis.sensor}, {args.source}, {source})"
-            _out("\n" + interpretation.explain(fact).render() + "\n")
+            out("\n" + interpretation.explain(fact).render() + "\n")
             matrix = mapping.value_map(k)
             for i, reading in enumerate(axis.alphabet):
                 for j in matrix[i].nonzero()[0]:
                     other = mapping.source_axes[partner].alphabet[j]
                     if other != reading:
-                        _out(interpretation.explain(f"reading_corresponds({reading}, {other})").render() + "\n")
+                        out(interpretation.explain(f"reading_corresponds({reading}, {other})").render() + "\n")
     return 0
+
+COMMANDS = (
+    Command("query", "answer queries over the semantic network, with proofs (--explain) or failures (--whynot)", _query_args, _query),
+    Command("generates", "list the source states a target state generates (s_b ⊆ s_a)", _generates_args, _generates),
+    Command("mapping", "print the axis-by-axis mapping between two agents, and the proofs that derived it", _map_args, _mapping),
+)

@@ -28,9 +28,10 @@ from typing import Any
 
 import networkx as nx
 
-from grammar.errors import LogicError, SemioticsError, SignReferenceError
-from grammar.syntax import Atom, Clause, Comparison, Const, Negation, Position, Text, Var
-from semiotics.settings import did_you_mean
+from semiotics.errors import LogicError, SemioticsError, SignReferenceError
+from semiotics.grammar.syntax import Atom, Clause, Comparison, Const, Negation, Text, Var
+from semiotics.model.settings import did_you_mean
+from semiotics.positions import Position
 
 __all__ = [
     "Relation",
@@ -468,7 +469,7 @@ def check_arities(
     for atom in queries:
         see(atom.predicate, atom.arity, atom.position)
     if errors:
-        from semiotics.loader import raise_collected
+        from semiotics.model.loader import raise_collected
 
         raise_collected(errors)
     return {name: arity for name, (arity, _) in arities.items()}
@@ -586,7 +587,7 @@ def compile_program(clauses: Iterable[Clause]) -> CompiledProgram:
     for clause in rules:
         _check_safety(clause, errors)
     if errors:
-        from semiotics.loader import raise_collected
+        from semiotics.model.loader import raise_collected
 
         raise_collected(errors)
     return CompiledProgram(rules, _stratify(rules))

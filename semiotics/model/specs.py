@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from grammar.syntax import Clause, Position, Text, Value
+from semiotics.grammar.syntax import Clause, Text, Value
+from semiotics.positions import Position
 
 __all__ = [
     "Sign",
@@ -92,7 +93,7 @@ class Fact:
     position: Position | None = field(default=None, compare=False, repr=False)
 
     def __str__(self) -> str:
-        from grammar.syntax import format_value
+        from semiotics.grammar.syntax import format_value
 
         if not self.args:
             return self.predicate

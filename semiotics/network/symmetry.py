@@ -11,11 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from grammar.errors import ConfigurationError, LogicError
+from semiotics.errors import ConfigurationError, LogicError
 
 if TYPE_CHECKING:
-    from semiotics.inference import Interpretation
-    from semiotics.model import Model
+    from semiotics.logic.inference import Interpretation
 
 __all__ = ["Image", "symmetry_images", "GROUPS"]
 
@@ -31,7 +30,7 @@ class Image:
     actions: tuple[int, ...]
 
 
-def symmetry_images(model: Model, agent: str, group: str, interpretation: Interpretation | None = None) -> list[Image]:
+def symmetry_images(interpretation: Interpretation, agent: str, group: str) -> list[Image]:
     """Every transform of ``group`` as axis and action permutations of ``agent``.
 
     Raises
@@ -43,26 +42,25 @@ def symmetry_images(model: Model, agent: str, group: str, interpretation: Interp
     Examples
     --------
     >>> from semiotics import load
-    >>> images = symmetry_images(load("examples/paper.sign"), "typeB", "rotations")
+    >>> from semiotics.logic import evaluate
+    >>> images = symmetry_images(evaluate(load("examples/paper.sign")), "typeB", "rotations")
     >>> [(i.name, i.axes, i.actions) for i in images][:2]
     [('identity', (0, 1, 2, 3, 4), (0, 1, 2, 3, 4)), ('rot90', (0, 2, 3, 4, 1), (2, 3, 1, 0, 4))]
     """
-    from semiotics.inference import evaluate
-    from semiotics.mapping import action_indexes, alphabet
+    from semiotics.network.mapping import action_indexes, alphabet
 
     if group not in GROUPS:
         raise ConfigurationError(f"unknown symmetry '{group}'", None, "symmetries: " + ", ".join(GROUPS))
     if group == "none":
         return []
-    sign = model.agent(agent)
-    interpretation = interpretation or evaluate(model)
+    sign = interpretation.require_model().agent(agent)
     actions = action_indexes(interpretation)
     order = ["identity", "rot90", "rot180", "rot270", "flip_x", "flip_y", "transpose", "antitranspose"]
     members = sorted({str(g) for grp, g in interpretation.facts("symmetry_group") if grp == group},
                      key=lambda g: (order.index(g) if g in order else len(order), g))
     sensor_images = interpretation.facts("sensor_image")
     action_images = interpretation.facts("action_image")
-    alphabets = {s: alphabet(model, interpretation, s).alphabet for s in sign.sensors}
+    alphabets = {s: alphabet(interpretation, s).alphabet for s in sign.sensors}
     images = []
     for g in members:
         axes = []

@@ -11,9 +11,10 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
-from grammar.errors import ConfigurationError, SemioticsError
-from grammar.syntax import Block, Call, Const, Position, Setting, SettingValue, Text, Word
-from semiotics.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, WorldSpec
+from semiotics.errors import ConfigurationError, SemioticsError
+from semiotics.grammar.syntax import Block, Call, Const, Setting, SettingValue, Text, Word
+from semiotics.model.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, WorldSpec
+from semiotics.positions import Position
 
 __all__ = [
     "world_from_block",

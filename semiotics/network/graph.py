@@ -8,11 +8,11 @@ from typing import TYPE_CHECKING
 
 import networkx as nx
 
-from grammar.syntax import Value, format_value
+from semiotics.grammar.syntax import Value, format_value
 
 if TYPE_CHECKING:
     from semiotics.model import Model
-    from semiotics.specs import Fact
+    from semiotics.model.specs import Fact
 
 __all__ = ["build_network", "node_id", "add_derived", "to_dot", "to_json", "NODE_KINDS"]
 
@@ -25,7 +25,7 @@ def node_id(value: Value) -> str:
 
     Examples
     --------
-    >>> from grammar.syntax import Text
+    >>> from semiotics.grammar.syntax import Text
     >>> node_id("food"), node_id(Text("@")), node_id(3)
     ('food', '"@"', '3')
     """
@@ -68,7 +68,7 @@ def build_network(model: Model) -> nx.MultiDiGraph:
     Examples
     --------
     >>> from semiotics import load
-    >>> net = load('sign S1 { percept cell(0, 0) }  sign b { percept S1 }').network
+    >>> net = build_network(load('sign S1 { percept cell(0, 0) }  sign b { percept S1 }'))
     >>> net.nodes["S1"]["kind"], list(net.edges("b", keys=True))
     ('sensor', [('b', 'S1', 'percept')])
     """

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from semiotics.specs import ExperimentSpec, LearnerSpec, Sign, WorldSpec
+from semiotics.model.specs import ExperimentSpec, LearnerSpec, Sign, WorldSpec
 
 if TYPE_CHECKING:
     from semiotics.model import Model

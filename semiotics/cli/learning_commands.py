@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from grammar.errors import ConfigurationError
-from semiotics.cli import _out, _write_output, command
+from semiotics.cli.output import Command, out, table, write_output
+from semiotics.errors import ConfigurationError
 
-__all__: list[str] = []
+__all__ = ["COMMANDS"]
 
 
 def _render_args(p: argparse.ArgumentParser) -> None:
@@ -31,14 +31,13 @@ def _label(model: object, name: str) -> str:
     return sign.label.value if sign.label is not None else name
 
 
-@command("render", "draw a world (text, png) or animate an agent in it (gif)", _render_args)
 def _render(args: argparse.Namespace) -> int:
-    from learning.tables import load_table
+    from semiotics.learning.tables import load_table
     from semiotics.model import load
-    from worlds.foraging import ForagingWorld
-    from worlds.observe import build_observer
-    from worlds.render import animation_gif, render_text, rgb_array, state_png, world_png
-    from worlds.rng import PyStream
+    from semiotics.worlds.foraging import ForagingWorld
+    from semiotics.worlds.observe import build_observer
+    from semiotics.worlds.render import animation_gif, render_text, rgb_array, state_png, world_png
+    from semiotics.worlds.rng import PyStream
 
     model = load(Path(args.file))
     world_spec = model.world(args.world)
@@ -46,7 +45,9 @@ def _render(args: argparse.Namespace) -> int:
     if args.agent is None and not agents:
         raise ConfigurationError(f"{args.file} declares no agent sign")
     agent = args.agent or agents[0].name
-    observer = build_observer(model, agent, world_spec)
+    from semiotics.logic.inference import evaluate
+
+    observer = build_observer(evaluate(model), agent, world_spec)
     if args.seed < 0 or (args.steps is not None and args.steps < 0) or args.fps <= 0:
         raise ConfigurationError("--seed and --steps must be >= 0 and --fps > 0")
     suffix = Path(args.output).suffix.lower() if args.output else ""
@@ -73,7 +74,7 @@ def _render(args: argparse.Namespace) -> int:
     policy = "greedy from " + args.table if args.table else "random actions"
     title = f"{args.world}: {agent}, {steps} steps ({policy}), food {food}"
     if suffix == ".gif":
-        _write_output(args.output, animation_gif(frames, args.fps))
+        write_output(args.output, animation_gif(frames, args.fps))
     elif suffix == ".png":
         if args.view:
             if observer.coordinates:
@@ -84,11 +85,11 @@ def _render(args: argparse.Namespace) -> int:
             cells = [(model.sign(s).cell or (0, 0), "agent" if model.sign(s).cell == (0, 0) else roles.get(v, "empty"))
                      for s, v in zip(observer.sensors, readings, strict=True)]
             labels = ",".join(_label(model, v) for v in readings)
-            _write_output(args.output, state_png(cells, f"{agent} state [{labels}]"))
+            write_output(args.output, state_png(cells, f"{agent} state [{labels}]"))
         else:
-            _write_output(args.output, world_png(world.grid, world.agent, observer.layout, title))
+            write_output(args.output, world_png(world.grid, world.agent, observer.layout, title))
     else:
-        _out(render_text(world.grid, world.agent, observer.layout, colour=sys.stdout.isatty()) + "\n")
+        out(render_text(world.grid, world.agent, observer.layout, colour=sys.stdout.isatty()) + "\n")
     return 0
 
 
@@ -141,9 +142,8 @@ def _default_file() -> Path:
     return Path(str(resources.files("semiotics").joinpath("data").joinpath("paper.sign")))
 
 
-@command("run", "run transfer experiments: curves.csv, metrics.json, curves.png, config.json per experiment", _run_args)
 def _run(args: argparse.Namespace) -> int:
-    from learning.experiment import ExperimentInterrupted, run_experiment
+    from semiotics.learning.experiment import ExperimentInterrupted, run_experiment
     from semiotics.model import load
 
     if args.jobs <= 0:
@@ -174,11 +174,11 @@ def _run(args: argparse.Namespace) -> int:
                      _ci(m["target"]["asymptote"]), _ci(m["baseline"]["asymptote"]),
                      _ci(m["transfer_ratio"], 3), _ci(m["probability_of_improvement"], 2)))
     if not args.quiet:
-        from semiotics.cli import table
+        from semiotics.cli.output import out, table
 
-        _out(table(rows, ("experiment", "jumpstart target", "jumpstart baseline", "asymptote target",
+        out(table(rows, ("experiment", "jumpstart target", "jumpstart baseline", "asymptote target",
                           "asymptote baseline", "transfer ratio", "P(target > baseline)")))
-        _out(f"(means with 95% t intervals over runs; outputs in {args.out}/)\n")
+        out(f"(means with 95% t intervals over runs; outputs in {args.out}/)\n")
     return 0
 
 
@@ -193,11 +193,10 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", metavar="OUT.png", help="default: DIR/NAME/curves.png for one directory")
 
 
-@command("plot", "redraw an experiment's curves from curves.csv, or overlay several experiments", _plot_args)
 def _plot(args: argparse.Namespace) -> int:
     import json
 
-    from learning.plots import curves_png, overlay_png, read_curves_csv
+    from semiotics.learning.plots import curves_png, overlay_png, read_curves_csv
 
     loaded = []
     for d in args.dirs:
@@ -215,12 +214,12 @@ def _plot(args: argparse.Namespace) -> int:
         loaded.append((directory.name, arms, curves, title))
     if len(loaded) == 1:
         name, arms, curves, title = loaded[0]
-        out = args.output or str(Path(args.dirs[0]) / "curves.png")
-        _write_output(out, curves_png(arms, curves, title))
+        destination = args.output or str(Path(args.dirs[0]) / "curves.png")
+        write_output(destination, curves_png(arms, curves, title))
     else:
         if not args.output:
             raise ConfigurationError("overlaying several experiments needs -o OUT.png")
-        _write_output(args.output, overlay_png([(n, a, c) for n, a, c, _ in loaded],
+        write_output(args.output, overlay_png([(n, a, c) for n, a, c, _ in loaded],
                                                " vs ".join(n for n, *_ in loaded)))
     return 0
 
@@ -239,23 +238,25 @@ def _transfer_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT.npz")
 
 
-@command("transfer", "transfer a saved source table to a target agent (Eq. 5 or 6)", _transfer_args)
 def _transfer(args: argparse.Namespace) -> int:
-    from learning.tables import load_table, save_table
-    from learning.train import initial_tables
-    from learning.transfer import transfer
+    from semiotics.learning.tables import load_table, save_table
+    from semiotics.learning.train import initial_tables
+    from semiotics.learning.transfer import transfer
     from semiotics.model import load
-    from worlds.rng import run_seeds
+    from semiotics.worlds.rng import run_seeds
 
     model = load(Path(args.file))
     if not model.worlds and args.world is None:
         raise ConfigurationError(f"{args.file} has no world block; the agents' alphabets need one")
     world = model.world(args.world) if args.world else model.worlds[0]
-    from worlds.observe import build_observer
+    from semiotics.logic.inference import evaluate
+    from semiotics.network.mapping import build_mapping
+    from semiotics.worlds.observe import build_observer
 
-    source_obs = build_observer(model, args.source, world)
-    target_obs = build_observer(model, args.target, world)
-    mapping = model.mapping(args.source, args.target)
+    interpretation = evaluate(model)
+    source_obs = build_observer(interpretation, args.source, world)
+    target_obs = build_observer(interpretation, args.target, world)
+    mapping = build_mapping(interpretation, args.source, args.target)
     table = load_table(args.table, source_obs)
     qs = table.q if table.runs is not None else table.q[None]
     cs = table.counts if table.runs is not None else table.counts[None]
@@ -265,14 +266,14 @@ def _transfer(args: argparse.Namespace) -> int:
         init = init.reshape(len(qs), *shape)
     else:
         init = np.zeros((len(qs), *shape))
-    out = np.stack([transfer(q, c, mapping, args.method, init[i]) for i, (q, c) in enumerate(zip(qs, cs, strict=True))])
-    counts = np.zeros(out.shape, dtype=np.int64)
+    result = np.stack([transfer(q, c, mapping, args.method, init[i]) for i, (q, c) in enumerate(zip(qs, cs, strict=True))])
+    counts = np.zeros(result.shape, dtype=np.int64)
     if table.runs is None:
-        out, counts = out[0], counts[0]
-    save_table(args.output, out, counts, agent=args.target, sensors=target_obs.sensors,
+        result, counts = result[0], counts[0]
+    save_table(args.output, result, counts, agent=args.target, sensors=target_obs.sensors,
                alphabets=tuple(a for _, a in target_obs.axes),
                extra={"transferred_from": str(args.table), "method": args.method, "source": args.source})
-    _out(f"{args.output}: {args.target} table {out.shape} from {args.source} ({args.method})\n")
+    out(f"{args.output}: {args.target} table {result.shape} from {args.source} ({args.method})\n")
     return 0
 
 
@@ -287,11 +288,10 @@ _REPORT_ROWS = (("jumpstart", "jumpstart (food, 1st episode)"), ("asymptote", "a
                 ("total", "total food"), ("time_to_threshold", "time to threshold (episodes)"))
 
 
-@command("report", "metric tables (mean, 95% t and bootstrap intervals, IQM) from experiments' metrics.json", _report_args)
 def _report(args: argparse.Namespace) -> int:
     import json
 
-    from semiotics.cli import table
+    from semiotics.cli.output import out
 
     for d in args.dirs:
         path = Path(d) / "metrics.json"
@@ -309,9 +309,17 @@ def _report(args: argparse.Namespace) -> int:
         rows.append(("P(target run beats baseline run)", cell(metrics["probability_of_improvement"], 2), ""))
         name = Path(d).name
         if args.format == "markdown":
-            _out(f"**{name}** (threshold {metrics['threshold']:.1f} food/episode)\n\n"
+            out(f"**{name}** (threshold {metrics['threshold']:.1f} food/episode)\n\n"
                  "| metric | target | baseline |\n|---|---|---|\n")
-            _out("".join(f"| {a} | {b} | {c} |\n" for a, b, c in rows) + "\n")
+            out("".join(f"| {a} | {b} | {c} |\n" for a, b, c in rows) + "\n")
         else:
-            _out(f"{name}\n" + table(rows, ("metric", "target", "baseline")) + "\n")
+            out(f"{name}\n" + table(rows, ("metric", "target", "baseline")) + "\n")
     return 0
+
+COMMANDS = (
+    Command("render", "draw a world (text, png) or animate an agent in it (gif)", _render_args, _render),
+    Command("run", "run transfer experiments: curves.csv, metrics.json, curves.png, config.json per experiment", _run_args, _run),
+    Command("plot", "redraw an experiment's curves from curves.csv, or overlay several experiments", _plot_args, _plot),
+    Command("transfer", "transfer a saved source table to a target agent (Eq. 5 or 6)", _transfer_args, _transfer),
+    Command("report", "metric tables (mean, 95% t and bootstrap intervals, IQM) from experiments' metrics.json", _report_args, _report),
+)

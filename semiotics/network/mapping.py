@@ -22,13 +22,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from grammar.errors import ConfigurationError, LogicError
-from grammar.syntax import Text
-from semiotics.specs import MOVES, N_ACTIONS
+from semiotics.errors import ConfigurationError, LogicError
+from semiotics.grammar.syntax import Text
+from semiotics.model.specs import MOVES, N_ACTIONS
 
 if TYPE_CHECKING:
-    from semiotics.inference import Interpretation
-    from semiotics.model import Model
+    from semiotics.logic.inference import Interpretation
 
 __all__ = ["Axis", "Mapping", "build_mapping", "alphabet", "action_indexes", "relation_name", "RELATIONS"]
 
@@ -74,7 +73,8 @@ class Mapping:
     Examples
     --------
     >>> from semiotics import load
-    >>> m = load("examples/paper.sign").mapping("typeA", "typeB")
+    >>> from semiotics.logic import evaluate
+    >>> m = build_mapping(evaluate(load("examples/paper.sign")), "typeA", "typeB")
     >>> m.target_shape, m.source_size
     ((1, 3, 3, 3, 3), 6561)
     >>> m.count(("@", "F", "0", "0", "0"))
@@ -208,8 +208,9 @@ class Mapping:
         return "\n".join(lines)
 
 
-def alphabet(model: Model, interpretation: Interpretation, sensor: str) -> Axis:
+def alphabet(interpretation: Interpretation, sensor: str) -> Axis:
     """The readings of one sensor (``reads``), in declaration order of the signs."""
+    model = interpretation.require_model()
     order = {s.name: i for i, s in enumerate(model.signs)}
     readings = [row[1] for row in interpretation.facts("reads") if row[0] == sensor]
     names = sorted((str(r) for r in readings), key=lambda n: (order.get(n, len(order)), n))
@@ -221,7 +222,7 @@ def alphabet(model: Model, interpretation: Interpretation, sensor: str) -> Axis:
         )
     labels = []
     for name in names:
-        sign = model._signs_by_name.get(name)
+        sign = model.find_sign(name)
         labels.append(sign.label.value if sign is not None and sign.label is not None else name)
     return Axis(sensor, tuple(names), tuple(labels))
 
@@ -283,12 +284,17 @@ def _value_map(interpretation: Interpretation, target: Axis, source: Axis, where
     return matrix
 
 
-def build_mapping(model: Model, source: str, target: str, interpretation: Interpretation | None = None, *,
+def build_mapping(interpretation: Interpretation, source: str, target: str, *,
                   mapping: str = "by_name", unmatched: str = "error", actions: str = "by_name") -> Mapping:
-    """Derive the mapping from the correspondence rules.
+    """Derive the mapping from the correspondence rules of a model's interpretation.
 
     Parameters
     ----------
+    interpretation
+        The model's interpretation (:func:`semiotics.logic.evaluate`), shared
+        with the observers and the other mappings of an experiment.
+    source, target
+        The agents' names.
     mapping
         ``by_name`` (the paper: the same sensor sign), ``by_cell`` (sensors
         looking at the same cell), or the name of a 4-ary relation of the file.
@@ -307,10 +313,9 @@ def build_mapping(model: Model, source: str, target: str, interpretation: Interp
     SignReferenceError
         When either name is not an agent, or the relation is unknown.
     """
-    from semiotics.inference import evaluate
-
     if unmatched not in ("error", "broadcast"):
         raise ConfigurationError(f"unmatched must be error or broadcast, not '{unmatched}'")
+    model = interpretation.require_model()
     source_sign, target_sign = model.agent(source), model.agent(target)
     for sign in (source_sign, target_sign):
         if sign.coordinates:
@@ -318,14 +323,13 @@ def build_mapping(model: Model, source: str, target: str, interpretation: Interp
                 f"'{sign.name}' is a problem-space agent (percept position): it has no sensors to match",
                 sign.position,
             )
-    interpretation = interpretation or evaluate(model)
     relation = relation_name(mapping)
     pairs = interpretation.query(f"{relation}({target}, ?t, {source}, ?s)")
     partners: dict[str, list[str]] = {}
     for pair in pairs:
         partners.setdefault(str(pair["t"]), []).append(str(pair["s"]))
-    source_axes = tuple(alphabet(model, interpretation, s) for s in source_sign.sensors)
-    target_axes = tuple(alphabet(model, interpretation, s) for s in target_sign.sensors)
+    source_axes = tuple(alphabet(interpretation, s) for s in source_sign.sensors)
+    target_axes = tuple(alphabet(interpretation, s) for s in target_sign.sensors)
     target_to_source: list[int | None] = []
     value_maps: list[np.ndarray | None] = []
     for axis in target_axes:

@@ -1,0 +1,150 @@
+"""Commands over a model: ``check``, ``graph``, ``signs`` and ``format``."""
+
+from __future__ import annotations
+
+import argparse
+import io
+import sys
+from pathlib import Path
+from typing import Any
+
+from semiotics.cli.output import Command, out, table, warning, write_output
+from semiotics.errors import ConfigurationError, SemioticsError
+
+__all__ = ["COMMANDS"]
+
+
+# ---- check ---------------------------------------------------------------------
+
+def _check_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("files", nargs="+", metavar="FILE", help=".sign files to parse and validate")
+
+
+def _check(args: argparse.Namespace) -> int:
+    from semiotics.logic.inference import evaluate, undefined_predicates
+    from semiotics.model import load
+
+    status = 0
+    for file in args.files:
+        try:
+            model = load(Path(file))
+            evaluate(model, provenance=False)  # safety, stratification, arities
+        except SemioticsError as err:
+            sys.stderr.write(err.render() + "\n")
+            status = 1
+            continue
+        for name, position, near in undefined_predicates(model):
+            hint = f"did you mean '{near}'?" if near else None
+            sys.stderr.write(warning(f"predicate '{name}' is used in a rule but nothing defines it", position, hint))
+        counts = ", ".join(f"{n} {k}" for k, n in model.summary().items())
+        out(f"{file}: ok: {counts}\n")
+    return status
+
+
+
+
+# ---- graph ---------------------------------------------------------------------
+
+_GRAPH_FORMATS = ("graphml", "gexf", "json", "dot", "png")
+
+
+def _graph_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--format", choices=_GRAPH_FORMATS, help="default: from -o's extension, else graphml")
+    p.add_argument("-o", "--output", metavar="OUT", help="output file (default: standard output)")
+    p.add_argument("--derived", action="store_true", help="include the facts the rules derive (dashed)")
+
+
+def _serialise(graph: Any, fmt: str, title: str) -> bytes | str:
+    import networkx as nx
+
+    from semiotics.network.graph import to_dot, to_json
+
+    if fmt == "png":
+        from semiotics.figures import network_png
+
+        return network_png(graph, title)
+    if fmt == "dot":
+        return to_dot(graph)
+    if fmt == "json":
+        return to_json(graph)
+    buffer = io.BytesIO()
+    if fmt == "gexf":
+        nx.write_gexf(graph, buffer)
+    else:
+        nx.write_graphml(graph, buffer)
+    return buffer.getvalue()
+
+
+def _graph(args: argparse.Namespace) -> int:
+    from semiotics.model import load
+
+    fmt = args.format
+    if fmt is None:
+        suffix = Path(args.output).suffix.lstrip(".").lower() if args.output else ""
+        fmt = suffix if suffix in _GRAPH_FORMATS else "graphml"
+    if fmt == "png" and (args.output is None or args.output == "-") and sys.stdout.isatty():
+        raise ConfigurationError("a png goes to a file: add -o OUT.png")
+    model = load(Path(args.file))
+    from semiotics.network.graph import build_network
+
+    graph = build_network(model)
+    if args.derived:
+        from semiotics.network.graph import add_derived
+
+        graph = add_derived(graph, _derived_facts(model))
+    write_output(args.output, _serialise(graph, fmt, f"semantic network of {args.file}"))
+    return 0
+
+
+def _derived_facts(model: Any) -> list[Any]:
+    from semiotics.logic.inference import evaluate
+
+    return list(evaluate(model).derived_facts())
+
+
+# ---- signs ---------------------------------------------------------------------
+
+def _signs_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+
+
+def _signs(args: argparse.Namespace) -> int:
+    from semiotics.model import load
+
+    model = load(Path(args.file))
+    rows = []
+    for sign in model.signs:
+        if sign.cell is not None:
+            percept = f"cell({sign.cell[0]}, {sign.cell[1]})"
+        elif sign.coordinates:
+            percept = "position"
+        elif sign.move is not None:
+            percept = f"move({sign.move[0]}, {sign.move[1]})"
+        else:
+            percept = ", ".join(sign.sensors)
+        rows.append((sign.name, sign.kind, sign.label or "", percept, sign.parent or ""))
+    out(table(rows, ("sign", "kind", "name", "percept", "is_a")))
+    return 0
+
+
+# ---- format --------------------------------------------------------------------
+
+def _format_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("-o", "--output", metavar="OUT", help="output file (default: standard output)")
+
+
+def _format(args: argparse.Namespace) -> int:
+    from semiotics.model import load
+    from semiotics.model.formatting import format_model
+
+    write_output(args.output, format_model(load(Path(args.file))))
+    return 0
+
+COMMANDS = (
+    Command("check", "parse and validate .sign files (rules included); print a summary of each", _check_args, _check),
+    Command("graph", "export the semantic network (graphml, gexf, json, dot or a png picture)", _graph_args, _graph),
+    Command("signs", "list the signs: kind, paper name and percept", _signs_args, _signs),
+    Command("format", "pretty-print a .sign file (every setting written out; comments are not kept)", _format_args, _format),
+)
