@@ -21,22 +21,24 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 FIRST_CALL = """
 import time
 t0 = time.perf_counter()
 from semiotics import load
-from semiotics.learning.train import train
+from semiotics.learning.train import Budget, train
+from semiotics.logic import evaluate
+from semiotics.worlds.observe import build_observer
 m = load({paper!r})
-train(m, "typeB", "greedy", "paper", steps=1000, runs=1, seed=0)
-train(m, "typeB", "boltz", "paper", steps=1000, runs=1, seed=0)
+obs = build_observer(evaluate(m), "typeB", m.world("paper"))
+train(obs, m.learner("greedy"), Budget(1000), seed=0)
+train(obs, m.learner("boltz"), Budget(1000), seed=0)
 print(time.perf_counter() - t0)
 """
 
 
 def first_call_seconds(cache: str) -> float:
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
     code = FIRST_CALL.format(paper=str(ROOT / "examples" / "paper.sign"))
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
@@ -55,9 +57,9 @@ def reference_speed(model, agent: str, learner: str, steps: int) -> float:
     observer = build_observer(evaluate(model), agent, model.world("paper"))
     seeds = run_seeds(0, 1)
     setup = prepare_runs(observer, spec, seeds)
-    q = initial_tables(spec, observer.n_states, seeds)[0]
+    q = initial_tables(spec, observer.n_states, len(observer.actions), seeds)[0]
     counts = q.astype("int64") * 0
-    world = ForagingWorld(observer.layout, PyStream(int(setup.states[0])), setup.worlds[0])
+    world = ForagingWorld(observer.layout, PyStream(int(setup.states[0])), observer.actions.moves, setup.worlds[0])
     t0 = time.perf_counter()
     run_reference(world, observer, spec, q, counts, steps, 1000)
     return steps / (time.perf_counter() - t0)
@@ -71,13 +73,16 @@ def main() -> None:
     parser.add_argument("--reference-steps", type=int, default=30_000)
     args = parser.parse_args()
 
-    from semiotics.learning.train import train
-
     from semiotics import load
+    from semiotics.learning.train import Budget, train
+    from semiotics.logic import evaluate
+    from semiotics.worlds.observe import build_observer
 
     model = load(ROOT / "examples" / "paper.sign")
-    train(model, "typeB", "greedy", "paper", steps=100, runs=2, seed=0)  # compile / load cache
-    train(model, "typeB", "boltz", "paper", steps=100, runs=2, seed=0)
+    interpretation = evaluate(model)
+    observers = {a: build_observer(interpretation, a, model.world("paper")) for a in ("typeA", "typeB")}
+    for learner in ("greedy", "boltz"):  # compile, or load the on-disk cache
+        train(observers["typeB"], model.learner(learner), Budget(100, 2), seed=0)
     total = args.runs * args.steps
     print(f"{args.runs} runs x {args.steps:,} steps = {total:,} env-steps per measurement; median of {args.repeats}")
     print(f"{'agent':6} {'policy':8} {'1 proc (M/s)':>13} {'2 procs (M/s)':>14} {'2p/1p':>6} "
@@ -89,7 +94,7 @@ def main() -> None:
                 times = []
                 for _ in range(args.repeats):
                     t0 = time.perf_counter()
-                    train(model, agent, learner, "paper", steps=args.steps, runs=args.runs, seed=1, jobs=jobs)
+                    train(observers[agent], model.learner(learner), Budget(args.steps, args.runs), seed=1, jobs=jobs)
                     times.append(time.perf_counter() - t0)
                 speeds[jobs] = total / statistics.median(times)
             ref = reference_speed(model, agent, learner, args.reference_steps)

@@ -13,14 +13,12 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 
 def main() -> None:
@@ -28,10 +26,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
 
+    from semiotics import load
     from semiotics.learning.experiment import run_experiment
     from semiotics.learning.transfer import transfer
-
-    from semiotics import load
     from semiotics.logic.inference import evaluate
     from semiotics.network.mapping import build_mapping
 
@@ -51,9 +48,9 @@ def main() -> None:
               f"median {median:.2f} s ({9e6 / median / 1e6:.1f}M env-steps/s)   aim: under 5 s")
     mapping = build_mapping(evaluate(model), "typeA", "typeB")
     rng = np.random.default_rng(0)
-    q = rng.uniform(size=(*mapping.source_shape, 5))
+    q = rng.uniform(size=(*mapping.source_shape, len(mapping.source_actions)))
     counts = rng.integers(0, 5, size=q.shape)
-    init = rng.uniform(size=(*mapping.target_shape, 5))
+    init = rng.uniform(size=(*mapping.target_shape, len(mapping.target_actions)))
     for method in ("average", "weighted"):
         times = []
         for _ in range(max(args.repeats, 20)):

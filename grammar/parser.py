@@ -15,9 +15,9 @@ from typing import Any, cast
 
 from lark import Lark, Token, Transformer, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 from lark.exceptions import VisitError
-from semiotics.grammar import syntax as ast
 
 from semiotics.errors import SemioticsError, SignSyntaxError
+from semiotics.grammar import syntax as ast
 
 __all__ = ["parse", "TERMINAL_WORDS"]
 

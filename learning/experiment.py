@@ -28,19 +28,19 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from semiotics.learning.metrics import arm_metrics, compare_arms
-from semiotics.learning.tables import load_table, save_table
-from semiotics.learning.train import initial_tables, train
-from semiotics.learning.transfer import aggregate, symmetrize, transfer
-from semiotics.worlds.observe import build_observer
-from semiotics.worlds.rng import phase_seed, run_seeds
 
 from semiotics.errors import ConfigurationError, DataError, SemioticsError
 from semiotics.files import atomic_write_bytes, atomic_write_text
+from semiotics.learning.metrics import arm_metrics, compare_arms
+from semiotics.learning.tables import load_table, save_table
+from semiotics.learning.train import Budget, Result, initial_tables, train
+from semiotics.learning.transfer import aggregate, symmetrize, transfer
 from semiotics.logic.inference import evaluate
 from semiotics.model.specs import ExperimentSpec
 from semiotics.network.mapping import build_mapping
 from semiotics.network.symmetry import symmetry_images
+from semiotics.worlds.observe import Observer, build_observer
+from semiotics.worlds.rng import phase_seed, run_seeds
 
 if TYPE_CHECKING:
     from semiotics.model import Model
@@ -173,11 +173,15 @@ class _Plan:
             self.shared = (table.q, table.counts, np.zeros((0, 0)))
         elif spec.sources in ("shared", "aggregate"):
             k = 1 if spec.sources == "shared" else spec.aggregate
-            result = train(self.model, spec.source.agent, spec.source.learner, self.world, spec.steps, k,
-                           self.source_seeds[:k], episode=spec.episode, jobs=self.jobs, observer=self.source_obs, executor=self.pool)
+            result = self._train(self.source_obs, spec.source.learner, k, self.source_seeds[:k])
             q, counts = aggregate(result.q, result.counts) if k > 1 else (result.q[0], result.counts[0])
             self.shared = (q, counts, result.food.astype(np.float64))
         return self.shared
+
+    def _train(self, observer: Observer, learner: str, runs: int, seeds: list[np.random.SeedSequence],
+               start: np.ndarray | None = None) -> Result:
+        budget = Budget(self.spec.steps, runs, self.spec.episode)
+        return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool)
 
     def batch(self, a: int, b: int, keep_tables: bool) -> list[dict[str, np.ndarray]]:
         """Run the runs a..b-1 of every arm."""
@@ -185,8 +189,7 @@ class _Plan:
         fixed = self.fixed_source()
         out: list[dict[str, np.ndarray]] = [{} for _ in range(n)]
         if fixed is None:
-            source = train(self.model, spec.source.agent, spec.source.learner, self.world, spec.steps, n,
-                           self.source_seeds[a:b], episode=spec.episode, jobs=self.jobs, observer=self.source_obs, executor=self.pool)
+            source = self._train(self.source_obs, spec.source.learner, n, self.source_seeds[a:b])
             source_q, source_counts = source.q, source.counts
             for i in range(n):
                 out[i]["curve_source"] = source.food[i].astype(np.float64)
@@ -196,8 +199,9 @@ class _Plan:
             source_q = q[a:b] if per_run else np.broadcast_to(q, (n, *q.shape))
             source_counts = counts[a:b] if per_run else np.broadcast_to(counts, (n, *counts.shape))
         seeds = self.target_seeds[a:b]
-        init = initial_tables(self.target_init, self.target_obs.n_states, seeds)
-        shape = (*self.target_obs.shape, 5)
+        n_actions = len(self.target_obs.actions)
+        init = initial_tables(self.target_init, self.target_obs.n_states, n_actions, seeds)
+        shape = (*self.target_obs.shape, n_actions)
         starts = []
         for i in range(n):
             q_i, c_i = source_q[i], source_counts[i]
@@ -205,15 +209,12 @@ class _Plan:
                 q_i, c_i = symmetrize(q_i, c_i, self.images)
             starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting))
         start = np.stack(starts)
-        target = train(self.model, spec.target.agent, spec.target.learner, self.world, spec.steps, n, seeds,
-                       start, episode=spec.episode, jobs=self.jobs, observer=self.target_obs, executor=self.pool)
-        baseline = train(self.model, spec.target.agent, spec.target.learner, self.world, spec.steps, n, seeds,
-                         episode=spec.episode, jobs=self.jobs, observer=self.target_obs, executor=self.pool)
+        target = self._train(self.target_obs, spec.target.learner, n, seeds, start)
+        baseline = self._train(self.target_obs, spec.target.learner, n, seeds)
         results = {"target": target, "baseline": baseline}
         for j, arm in enumerate(spec.compare):
-            results[f"{arm.agent}_{arm.learner}"] = train(
-                self.model, arm.agent, arm.learner, self.world, spec.steps, n, self.compare_seeds[j][a:b],
-                episode=spec.episode, jobs=self.jobs, observer=self.compare_obs[j], executor=self.pool)
+            results[f"{arm.agent}_{arm.learner}"] = self._train(self.compare_obs[j], arm.learner, n,
+                                                                 self.compare_seeds[j][a:b])
         for i in range(n):
             for arm_name, result in results.items():
                 out[i][f"curve_{arm_name}"] = result.food[i].astype(np.float64)
@@ -426,7 +427,8 @@ def _write_outputs(model: Model, result: ExperimentResult, directory: Path, plan
         agent = result.spec.source.agent if arm == "source" else result.spec.target.agent
         obs = plan.source_obs if arm == "source" else plan.target_obs
         save_table(directory / "tables" / f"{arm}.npz", q, counts, agent=agent, sensors=obs.sensors,
-                   alphabets=tuple(a for _, a in obs.axes), extra={"experiment": result.spec.name, "arm": arm})
+                   alphabets=tuple(a for _, a in obs.axes), actions=obs.actions.names,
+                   extra={"experiment": result.spec.name, "arm": arm})
 
 
 def title_of(result: ExperimentResult) -> str:

@@ -1,8 +1,8 @@
 """The reference learner: tabular Q-learning / SARSA in plain Python.
 
 Short and meant to be read against PAPER-NOTES.md; the compiled engine
-(:mod:`semiotics.learning.engine`) must produce the same trajectories from the same
-random numbers.
+(:mod:`semiotics.learning.engine` around :mod:`semiotics.worlds.kernels`) must
+produce the same trajectories from the same random numbers.
 
     Q(s, a) <- Q(s, a) + alpha * (r + gamma * max_a' Q(s', a') - Q(s, a))    (qlearning)
     Q(s, a) <- Q(s, a) + alpha * (r + gamma * Q(s', a') - Q(s, a))           (sarsa: a' is the next action)
@@ -17,37 +17,37 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from semiotics.worlds.foraging import ForagingWorld
-from semiotics.worlds.objects import N_ACTIONS
-from semiotics.worlds.observe import Observer
 
 from semiotics.model.specs import LearnerSpec
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.observe import Observer
 
 __all__ = ["choose_action", "run_reference", "Trace"]
 
 
 def choose_action(row: np.ndarray, learner: LearnerSpec, stream) -> int:  # type: ignore[no-untyped-def]
     """Pick an action from one row of Q (the policy of eq. 8 or 9)."""
+    n = len(row)
     if learner.epsilon > 0.0 and stream.random() < learner.epsilon:
-        return int(stream.integer(N_ACTIONS))
+        return int(stream.integer(n))
     if learner.policy == "argmax":
         best = max(float(v) for v in row)
-        ties = [a for a in range(N_ACTIONS) if float(row[a]) == best]
+        ties = [a for a in range(n) if float(row[a]) == best]
         if len(ties) == 1:
             return ties[0]
         return ties[stream.integer(len(ties))]
     top = max(float(v) for v in row)
-    weights = [math.exp((float(row[a]) - top) / learner.temperature) for a in range(N_ACTIONS)]
+    weights = [math.exp((float(row[a]) - top) / learner.temperature) for a in range(n)]
     total = 0.0
     for w in weights:
         total += w
     u = stream.random() * total
     acc = 0.0
-    for a in range(N_ACTIONS):
+    for a in range(n):
         acc += weights[a]
         if u < acc:
             return a
-    return N_ACTIONS - 1
+    return n - 1
 
 
 @dataclass
@@ -90,7 +90,7 @@ def run_reference(
             target = r + learner.gamma * float(q[s2, a2])
         else:
             best = float(q[s2, 0])
-            for b in range(1, N_ACTIONS):
+            for b in range(1, q.shape[1]):
                 if float(q[s2, b]) > best:
                     best = float(q[s2, b])
             target = r + learner.gamma * best

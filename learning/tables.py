@@ -2,8 +2,9 @@
 
 A file holds the arrays ``q`` (float64) and ``counts`` (int64) of shape
 (|alphabet 1|, ..., |alphabet k|, n_actions), optionally with a leading runs
-axis, and ``meta``: a JSON text with the agent, its sensors and alphabets, the
-learner settings and the seed. Loading checks all of it (and never unpickles:
+axis, and ``meta``: a JSON text with the agent, its sensors and alphabets, its
+actions (in table order; a table written before actions were recorded has the
+paper's five), the learner settings and the seed. Loading checks all of it (and never unpickles:
 ``allow_pickle=False``); writing is atomic.
 """
 
@@ -18,10 +19,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from semiotics.worlds.objects import N_ACTIONS
 
 from semiotics.errors import DataError
 from semiotics.files import atomic_write_bytes
+from semiotics.network.actions import PAPER_ACTIONS
 from semiotics.positions import Position
 
 if TYPE_CHECKING:
@@ -42,6 +43,7 @@ class Table:
     agent: str
     sensors: tuple[str, ...]
     alphabets: tuple[tuple[str, ...], ...]
+    actions: tuple[str, ...]
     meta: dict[str, Any]
 
     @property
@@ -51,11 +53,11 @@ class Table:
 
 
 def save_table(path: str | os.PathLike[str], q: np.ndarray, counts: np.ndarray, *, agent: str,
-               sensors: tuple[str, ...], alphabets: tuple[tuple[str, ...], ...],
+               sensors: tuple[str, ...], alphabets: tuple[tuple[str, ...], ...], actions: tuple[str, ...],
                extra: dict[str, Any] | None = None) -> None:
     """Write a table atomically (a temporary file renamed into place)."""
     meta = {"format": FORMAT, "agent": agent, "sensors": list(sensors), "alphabets": [list(a) for a in alphabets],
-            **(extra or {})}
+            "actions": list(actions), **(extra or {})}
     buffer = io.BytesIO()
     np.savez_compressed(buffer, q=np.asarray(q, dtype=np.float64), counts=np.asarray(counts, dtype=np.int64),
                         meta=np.array(json.dumps(meta, sort_keys=True)))
@@ -70,7 +72,8 @@ def save_result(path: str | os.PathLike[str], result: Result, run: int | None = 
     extra = {"learner": {k: (str(v) if k == "init" else v) for k, v in asdict(result.learner).items() if k != "position"},
              "world": result.world.name, "steps": result.steps, "seed": result.seed,
              "run": run, "runs": None if run is not None else result.runs}
-    save_table(path, q, counts, agent=result.agent, sensors=result.sensors, alphabets=result.alphabets, extra=extra)
+    save_table(path, q, counts, agent=result.agent, sensors=result.sensors, alphabets=result.alphabets,
+               actions=result.actions, extra=extra)
 
 
 def _fail(path: str, message: str, hint: str | None = None) -> DataError:
@@ -110,15 +113,16 @@ def load_table(path: str | os.PathLike[str], observer: Observer | None = None) -
         agent = str(meta["agent"])
         sensors = tuple(str(s) for s in meta["sensors"])
         alphabets = tuple(tuple(str(v) for v in a) for a in meta["alphabets"])
+        actions = tuple(str(a) for a in meta.get("actions", PAPER_ACTIONS))
     except (ValueError, KeyError, TypeError) as err:
         raise _fail(shown, f"damaged table description: {err}") from None
     if meta.get("format") != FORMAT:
         raise _fail(shown, f"unknown table format {meta.get('format')!r} (expected {FORMAT})")
     if not np.issubdtype(q.dtype, np.floating) or not np.issubdtype(counts.dtype, np.integer):
         raise _fail(shown, f"q must hold floats and counts integers, not {q.dtype} and {counts.dtype}")
-    shape = tuple(len(a) for a in alphabets) + (N_ACTIONS,)
+    shape = tuple(len(a) for a in alphabets) + (len(actions),)
     if len(sensors) != len(alphabets) or q.shape[-len(shape):] != shape or q.ndim not in (len(shape), len(shape) + 1):
-        raise _fail(shown, f"q has shape {q.shape}, but {agent}'s sensors give {shape}")
+        raise _fail(shown, f"q has shape {q.shape}, but {agent}'s sensors and actions give {shape}")
     if counts.shape != q.shape:
         raise _fail(shown, f"counts has shape {counts.shape}, but q has {q.shape}")
     if not np.all(np.isfinite(q)):
@@ -134,4 +138,7 @@ def load_table(path: str | os.PathLike[str], observer: Observer | None = None) -
                 f"({', '.join(observer.sensors)})" if sensors != expected[0] or agent != observer.agent
                 else f"the table's alphabets {alphabets} differ from {observer.agent}'s {expected[1]}",
             )
-    return Table(q, counts, agent, sensors, alphabets, meta)
+    if observer is not None and actions != observer.actions.names:
+        raise _fail(shown, f"the table's actions ({', '.join(actions)}) differ from {observer.agent}'s "
+                           f"({', '.join(observer.actions.names)})")
+    return Table(q, counts, agent, sensors, alphabets, actions, meta)

@@ -12,23 +12,30 @@ from __future__ import annotations
 import multiprocessing
 import sys
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-from semiotics.worlds.grid import Generated, generate
-from semiotics.worlds.objects import MOVES, N_ACTIONS
-from semiotics.worlds.observe import Observer, build_observer
-from semiotics.worlds.rng import PyStream, child
 
 from semiotics.errors import ConfigurationError, DataError
+from semiotics.learning.engine import (
+    POLICY_ARGMAX,
+    POLICY_SOFTMAX,
+    Carry,
+    Policy,
+    Tables,
+    Traces,
+    advance,
+    begin,
+)
 from semiotics.model.specs import InitSpec, LearnerSpec, WorldSpec
+from semiotics.worlds.grid import Generated, generate
+from semiotics.worlds.kernels import Worlds
+from semiotics.worlds.observe import Observer
+from semiotics.worlds.rng import PyStream, child, run_seeds
 
-if TYPE_CHECKING:
-    from semiotics.model import Model
-
-__all__ = ["train", "Result", "initial_tables", "prepare_runs", "Setup", "process_pool"]
+__all__ = ["train", "Budget", "Result", "initial_tables", "prepare_runs", "run_engine", "Setup", "process_pool"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,26 +61,51 @@ class Result:
     counts: np.ndarray
     sensors: tuple[str, ...]
     alphabets: tuple[tuple[str, ...], ...]
+    actions: tuple[str, ...]
 
     @property
     def runs(self) -> int:
         return int(self.food.shape[0])
 
 
-def _init_table(init: InitSpec, n_states: int, rng: np.random.Generator) -> np.ndarray:
+@dataclass(frozen=True)
+class Budget:
+    """How long to learn: ``runs`` independent runs of ``steps`` steps, food
+    counted per ``episode`` steps."""
+
+    steps: int
+    runs: int = 1
+    episode: int = 1000
+
+    def check(self) -> None:
+        """Raise :class:`ConfigurationError` unless every number is a positive integer."""
+        for name in ("steps", "runs", "episode"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
+                raise ConfigurationError(f"{name} must be a positive integer, not {value!r}")
+
+    @property
+    def episodes(self) -> int:
+        """Bins of the food curve (the last one shorter when steps is not a multiple of episode)."""
+        return -(-self.steps // self.episode)
+
+
+def _init_table(init: InitSpec, n_states: int, n_actions: int, rng: np.random.Generator) -> np.ndarray:
     if init.kind == "uniform":
-        return rng.uniform(init.low, init.high, size=(n_states, N_ACTIONS))
+        return rng.uniform(init.low, init.high, size=(n_states, n_actions))
     if init.kind == "constant":
-        return np.full((n_states, N_ACTIONS), init.low, dtype=np.float64)
-    return np.zeros((n_states, N_ACTIONS), dtype=np.float64)
+        return np.full((n_states, n_actions), init.low, dtype=np.float64)
+    return np.zeros((n_states, n_actions), dtype=np.float64)
 
 
-def initial_tables(learner: LearnerSpec, n_states: int, seeds: list[np.random.SeedSequence]) -> np.ndarray:
+def initial_tables(learner: LearnerSpec, n_states: int, n_actions: int,
+                   seeds: list[np.random.SeedSequence]) -> np.ndarray:
     """The learner's initial table for each run, shape (runs, n_states, n_actions)."""
     if not seeds:
-        return np.zeros((0, n_states, N_ACTIONS))
+        return np.zeros((0, n_states, n_actions))
     # child(), not spawn(): the same seeds must always give the same tables.
-    return np.stack([_init_table(learner.init, n_states, np.random.default_rng(child(s, 0))) for s in seeds])
+    return np.stack([_init_table(learner.init, n_states, n_actions, np.random.default_rng(child(s, 0)))
+                     for s in seeds])
 
 
 def _stream_seed(seed: np.random.SeedSequence) -> int:
@@ -100,12 +132,7 @@ def prepare_runs(observer: Observer, learner: LearnerSpec, seeds: list[np.random
     return Setup(observer, learner, worlds, np.array(states, dtype=np.uint64))
 
 
-def _engine_args(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,
-                 record: bool) -> tuple[tuple[Any, ...], dict[str, np.ndarray]]:
-    """The engine's arguments, and by name the arrays it fills in place."""
-    from semiotics.learning.engine import POLICY_ARGMAX, POLICY_SOFTMAX
-
-    obs, learner = setup.observer, setup.learner
+def _world_arrays(setup: Setup) -> Worlds:
     runs = len(setup.worlds)
     grids = np.stack([w.grid for w in setup.worlds]) if runs else np.zeros((0, 1), np.int8)
     width = max((len(w.free) for w in setup.worlds), default=1)
@@ -114,30 +141,49 @@ def _engine_args(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, ep
         free[i, : len(w.free)] = w.free
     n_free = np.array([len(w.free) for w in setup.worlds], dtype=np.int64)
     agents = np.array([w.agent for w in setup.worlds], dtype=np.int64)
-    layout = obs.layout
-    moves = np.array([dy * layout.padded_width + dx for dx, dy in MOVES], dtype=np.int64)
-    food = np.zeros((runs, -(-steps // episode)), dtype=np.int64)
-    trace_len = steps if record else 0
-    positions = np.zeros((runs, trace_len), dtype=np.int64)
-    rewards = np.zeros((runs, trace_len), dtype=np.int64)
-    policy = POLICY_ARGMAX if learner.policy == "argmax" else POLICY_SOFTMAX
-    states = setup.states.copy()
-    args = (q, counts, grids, free, n_free, agents, states, obs.offsets, obs.lookup, obs.strides,
-            obs.coordinates, layout.padded_width, layout.margin, layout.height, moves, policy,
-            float(learner.epsilon), float(learner.temperature), float(learner.alpha), float(learner.gamma),
-            learner.update == "sarsa", steps, episode, food, positions, rewards, int(obs.arrival_bonus))
-    outputs = {"food": food, "positions": positions, "rewards": rewards, "agents": agents, "states": states}
-    return args, outputs
+    return Worlds(grids, free, n_free, agents, setup.states.copy())
+
+
+def _policy(learner: LearnerSpec) -> Policy:
+    kind = POLICY_ARGMAX if learner.policy == "argmax" else POLICY_SOFTMAX
+    return Policy(kind, float(learner.epsilon), float(learner.temperature), float(learner.alpha),
+                  float(learner.gamma), learner.update == "sarsa")
+
+
+#: Env-steps per chunk of the compiled loop (all runs together): small enough
+#: that Ctrl-C and progress are answered within a fraction of a second.
+CHUNK_ENV_STEPS = 4_000_000
 
 
 def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,
-               record: bool = False) -> dict[str, np.ndarray]:
-    """Run the compiled engine on a prepared batch (``q`` and ``counts`` updated in place)."""
-    from semiotics.learning.engine import run_batch
+               record: bool = False, on_chunk: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
+    """Run the compiled engine on a prepared batch (``q`` and ``counts`` updated in place).
 
-    args, outputs = _engine_args(setup, q, counts, steps, episode, record)
-    run_batch(*args)
-    return outputs
+    The loop runs in chunks of steps; between chunks Python answers signals
+    (Ctrl-C) and ``on_chunk`` is called with the steps done so far. Returns,
+    by name, the arrays the engine filled: ``food`` (runs, episodes), and with
+    ``record`` the ``positions`` and ``rewards`` of every step, and the final
+    ``agents`` and stream ``states``.
+    """
+    runs = len(setup.worlds)
+    worlds = _world_arrays(setup)
+    obs = setup.observer
+    trace_len = steps if record else 0
+    traces = Traces(np.zeros((runs, -(-steps // episode)), dtype=np.int64),
+                    np.zeros((runs, trace_len), dtype=np.int64), np.zeros((runs, trace_len), dtype=np.int64))
+    tables = Tables(q, counts)
+    policy = _policy(setup.learner)
+    carry = Carry(np.zeros(runs, dtype=np.int64), np.zeros(runs, dtype=np.int64))
+    sensing, moves = obs.sensing(), obs.flat_moves()
+    begin(tables, worlds, sensing, policy, carry)
+    chunk = max(1, CHUNK_ENV_STEPS // max(runs, 1))
+    for first in range(0, steps, chunk):
+        last = min(steps, first + chunk)
+        advance(tables, worlds, sensing, moves, policy, carry, first, last, episode, traces)
+        if on_chunk is not None:
+            on_chunk(last)
+    return {"food": traces.food, "positions": traces.positions, "rewards": traces.rewards,
+            "agents": worlds.agents, "states": worlds.streams}
 
 
 def _worker(payload: tuple[Setup, np.ndarray, int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -166,44 +212,35 @@ def _chunks(n: int, jobs: int) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b > a]
 
 
-def _resolve(model: Model | None, agent: Any, learner: Any, world: Any) -> tuple[str, LearnerSpec, WorldSpec]:
-    if isinstance(learner, str):
-        if model is None:
-            raise ConfigurationError("a learner given by name needs the model")
-        learner = model.learner(learner)
-    if isinstance(world, str):
-        if model is None:
-            raise ConfigurationError("a world given by name needs the model")
-        world = model.world(world)
-    agent_name = agent if isinstance(agent, str) else agent.name
-    return agent_name, learner, world
+def _seeds(seed: int | np.random.SeedSequence | list[np.random.SeedSequence], runs: int) -> list[np.random.SeedSequence]:
+    if isinstance(seed, (list, tuple)):
+        if len(seed) != runs:
+            raise ConfigurationError(f"{len(seed)} seeds given for {runs} runs")
+        return list(seed)
+    return run_seeds(seed, runs)
 
 
 def train(
-    model: Model,
-    agent: Any,
-    learner: LearnerSpec | str,
-    world: WorldSpec | str,
-    steps: int,
-    runs: int = 1,
+    observer: Observer,
+    learner: LearnerSpec,
+    budget: Budget,
     seed: int | np.random.SeedSequence | list[np.random.SeedSequence] = 0,
     initial_table: np.ndarray | None = None,
     *,
-    episode: int = 1000,
     jobs: int = 1,
-    observer: Observer | None = None,
     progress: Callable[[int], None] | None = None,
-    executor: ProcessPoolExecutor | None = None,
+    executor: Executor | None = None,
 ) -> Result:
-    """Train ``runs`` independent learners of ``agent`` for ``steps`` steps each.
+    """Train ``budget.runs`` independent learners of one agent for ``budget.steps`` steps each.
 
     Parameters
     ----------
-    model
-        The model the agent, learner and world come from.
-    agent, learner, world
-        Names in the model, or the objects (a Sign, LearnerSpec, WorldSpec).
-    steps, runs, episode
+    observer
+        The agent in its world (:func:`semiotics.worlds.observe.build_observer`):
+        sensors, actions and the world's layout.
+    learner
+        The learner's settings (``model.learner(NAME)``).
+    budget
         Steps per run, number of runs, and the bin size of the food curve.
     seed
         An integer or a SeedSequence (run i uses its i-th spawned child), or
@@ -216,7 +253,8 @@ def train(
     progress
         Called with the number of runs finished so far.
     executor
-        A process pool to use instead of starting one (for repeated calls).
+        An executor to use instead of starting a process pool (for repeated
+        calls, or a Dask client's ``get_executor()``).
 
     Returns
     -------
@@ -225,37 +263,29 @@ def train(
     Examples
     --------
     >>> from semiotics import load
+    >>> from semiotics.logic import evaluate
+    >>> from semiotics.worlds.observe import build_observer
     >>> model = load("examples/paper.sign")
-    >>> result = train(model, "typeB", "greedy", "paper", steps=2000, runs=2, seed=1)
+    >>> observer = build_observer(evaluate(model), "typeB", model.world("paper"))
+    >>> result = train(observer, model.learner("greedy"), Budget(steps=2000, runs=2), seed=1)
     >>> result.food.shape, result.q.shape
     ((2, 2), (2, 1, 3, 3, 3, 3, 5))
     >>> int(result.counts.sum())
     4000
     """
-    for name, value in (("steps", steps), ("runs", runs), ("episode", episode), ("jobs", jobs)):
-        if not isinstance(value, (int, np.integer)) or value <= 0:
-            raise ConfigurationError(f"{name} must be a positive integer, not {value!r}")
-    agent_name, learner_spec, world_spec = _resolve(model, agent, learner, world)
-    if observer is None:
-        from semiotics.logic.inference import evaluate
-
-        observer = build_observer(evaluate(model), agent_name, world_spec)
-    obs = observer
-    from semiotics.worlds.rng import run_seeds
-
-    if isinstance(seed, (list, tuple)):
-        if len(seed) != runs:
-            raise ConfigurationError(f"{len(seed)} seeds given for {runs} runs")
-        seeds = list(seed)
-    else:
-        seeds = run_seeds(seed, runs)
+    budget.check()
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs <= 0:
+        raise ConfigurationError(f"jobs must be a positive integer, not {jobs!r}")
+    steps, runs, episode = budget.steps, budget.runs, budget.episode
+    seeds = _seeds(seed, runs)
+    n_actions = len(observer.actions)
     if initial_table is None:
-        q = initial_tables(learner_spec, obs.n_states, seeds)
+        q = initial_tables(learner, observer.n_states, n_actions, seeds)
     else:
-        q = _check_initial(np.asarray(initial_table), obs, runs)
-    setup = prepare_runs(obs, learner_spec, seeds)
+        q = _check_initial(np.asarray(initial_table), observer, runs)
+    setup = prepare_runs(observer, learner, seeds)
     counts = np.zeros(q.shape, dtype=np.int64)
-    food = np.zeros((runs, -(-steps // episode)), dtype=np.int64)
+    food = np.zeros((runs, budget.episodes), dtype=np.int64)
     chunks = _chunks(runs, jobs)
     if len(chunks) == 1:
         out = run_engine(setup, q, counts, steps, episode)
@@ -263,7 +293,7 @@ def train(
         if progress:
             progress(runs)
     else:
-        payloads = [(Setup(obs, learner_spec, setup.worlds[a:b], setup.states[a:b]), q[a:b].copy(), steps, episode)
+        payloads = [(Setup(observer, learner, setup.worlds[a:b], setup.states[a:b]), q[a:b].copy(), steps, episode)
                     for a, b in chunks]
         done = 0
         pool = executor or ProcessPoolExecutor(max_workers=len(chunks), mp_context=_context())
@@ -276,18 +306,21 @@ def train(
         finally:
             if executor is None:
                 pool.shutdown()
-    shape = (runs, *obs.shape, N_ACTIONS)
-    return Result(agent_name, learner_spec, world_spec, steps, episode, int(seed) if isinstance(seed, (int, np.integer)) else -1,
-                  food, q.reshape(shape), counts.reshape(shape), obs.sensors, tuple(a for _, a in obs.axes))
+    shape = (runs, *observer.shape, n_actions)
+    return Result(observer.agent, learner, observer.world, steps, episode,
+                  int(seed) if isinstance(seed, (int, np.integer)) else -1,
+                  food, q.reshape(shape), counts.reshape(shape), observer.sensors,
+                  tuple(a for _, a in observer.axes), observer.actions.names)
 
 
 def _check_initial(table: np.ndarray, obs: Observer, runs: int) -> np.ndarray:
-    per_run = (*obs.shape, N_ACTIONS)
+    n_actions = len(obs.actions)
+    per_run = (*obs.shape, n_actions)
     if table.dtype == object or not np.issubdtype(table.dtype, np.number):
         raise DataError(f"an initial table must hold numbers, not {table.dtype}")
     if table.shape == per_run:
-        out = np.broadcast_to(table.reshape(1, obs.n_states, N_ACTIONS), (runs, obs.n_states, N_ACTIONS))
+        out = np.broadcast_to(table.reshape(1, obs.n_states, n_actions), (runs, obs.n_states, n_actions))
         return np.ascontiguousarray(out, dtype=np.float64)
     if table.shape == (runs, *per_run):
-        return np.ascontiguousarray(table.reshape(runs, obs.n_states, N_ACTIONS), dtype=np.float64)
+        return np.ascontiguousarray(table.reshape(runs, obs.n_states, n_actions), dtype=np.float64)
     raise DataError(f"initial table for {obs.agent} must have shape {per_run} (or {(runs, *per_run)}), not {table.shape}")

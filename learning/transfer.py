@@ -20,7 +20,6 @@ over states.
 from __future__ import annotations
 
 import numpy as np
-from semiotics.worlds.objects import N_ACTIONS
 
 from semiotics.errors import ConfigurationError, DataError
 from semiotics.network.mapping import Mapping
@@ -62,7 +61,7 @@ def _contract(source: np.ndarray, mapping: Mapping) -> np.ndarray:
     reduced = np.einsum(spec, *operands, optimize=True)
     for t in mapping.unmatched_target_axes:
         reduced = np.expand_dims(reduced, t)
-    return np.broadcast_to(reduced, (*mapping.target_shape, N_ACTIONS))
+    return np.broadcast_to(reduced, (*mapping.target_shape, len(mapping.target_actions)))
 
 
 def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = "average",
@@ -97,11 +96,11 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
     """
     if method not in METHODS:
         raise ConfigurationError(f"unknown transfer method '{method}'", None, "methods: average, weighted")
-    expected = (*mapping.source_shape, N_ACTIONS)
+    expected = (*mapping.source_shape, len(mapping.source_actions))
     if q.shape != expected or counts.shape != expected:
         raise DataError(f"the source table of {mapping.source} must have shape {expected}, not {q.shape} "
                         f"(counts {counts.shape})")
-    target_shape = (*mapping.target_shape, N_ACTIONS)
+    target_shape = (*mapping.target_shape, len(mapping.target_actions))
     base = np.zeros(target_shape) if initial is None else np.asarray(initial, dtype=np.float64)
     if base.shape != target_shape:
         raise DataError(f"the initial table of {mapping.target} must have shape {target_shape}, not {base.shape}")

@@ -12,3 +12,13 @@ def paper_model():
     from semiotics import load
 
     return load(PAPER)
+
+
+def train_agent(model, agent, learner, world, *, steps, runs=1, seed=0, episode=1000, initial_table=None, jobs=1):
+    """``train`` by the names in a model (the tests' shorthand)."""
+    from semiotics.learning.train import Budget, train
+    from semiotics.logic.inference import evaluate
+    from semiotics.worlds.observe import build_observer
+
+    observer = build_observer(evaluate(model), agent, model.world(world))
+    return train(observer, model.learner(learner), Budget(steps, runs, episode), seed, initial_table, jobs=jobs)

@@ -6,9 +6,9 @@ import itertools
 
 import numpy as np
 import pytest
-from semiotics.learning.transfer import symmetrize, transfer
 
 from semiotics import LogicError, load
+from semiotics.learning.transfer import symmetrize, transfer
 from semiotics.logic.inference import evaluate
 from semiotics.network.mapping import build_mapping
 from semiotics.network.symmetry import symmetry_images
@@ -147,10 +147,11 @@ def test_actions_matched_by_move_match_the_oracle():
                                atol=1e-12)
 
 
-def test_actions_must_be_the_five_moves():
+def test_the_file_s_actions_replace_the_paper_s_five():
     model = load(BASE + "sign src { percept S1, S2 }  sign jump { action move(2, 0) }")
-    with pytest.raises(LogicError, match="exactly the five moves"):
-        build_mapping(evaluate(model), "src", "src")
+    m = build_mapping(evaluate(model), "src", "src")
+    assert m.source_actions.names == m.target_actions.names == ("jump",)
+    assert m.action_map.tolist() == [[True]]
 
 
 def test_symmetrized_experience_matches_a_loop_over_rotated_states():
@@ -197,7 +198,7 @@ def test_coarse_sensors_report_the_closest_readable_ancestor():
     model = load(BASE + "sign dst { percept S1, S2, S3, S4, S5 }")
     observer = build_observer(evaluate(model), "dst", model.world("w"))
     assert observer.axes[1][1] == ("food", "obstacle", "empty")
-    world = ForagingWorld(observer.layout, PyStream(1))
+    world = ForagingWorld(observer.layout, PyStream(1), observer.actions.moves)
     seen = set()
     for _ in range(300):
         world.step(PyStream(len(seen)).integer(5))

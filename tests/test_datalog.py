@@ -5,10 +5,10 @@ import itertools
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from semiotics.grammar import parse
-from semiotics.grammar.syntax import Atom, Comparison, Const, Negation, Var
 
 from semiotics import LogicError, SignReferenceError, load
+from semiotics.grammar import parse
+from semiotics.grammar.syntax import Atom, Comparison, Const, Negation, Var
 from semiotics.logic.datalog import compare
 from semiotics.logic.inference import evaluate
 

@@ -1,9 +1,9 @@
 """Every example file loads, and each of its experiments runs on a tiny budget."""
 
 import pytest
-from semiotics.learning.experiment import run_experiment
 
 from semiotics import load
+from semiotics.learning.experiment import run_experiment
 from tests.conftest import ROOT
 
 EXAMPLES = sorted((ROOT / "examples").glob("*.sign"))

@@ -4,16 +4,15 @@ import json
 
 import numpy as np
 import pytest
-from semiotics.learning.experiment import ExperimentInterrupted, run_experiment
-from semiotics.learning.plots import read_curves_csv
-from semiotics.learning.tables import load_table, save_result
-from semiotics.learning.train import train
 
 from semiotics import ConfigurationError, load
 from semiotics.cli import main
+from semiotics.learning.experiment import ExperimentInterrupted, run_experiment
+from semiotics.learning.plots import read_curves_csv
+from semiotics.learning.tables import load_table, save_result
 from semiotics.logic.inference import evaluate
 from semiotics.network.mapping import build_mapping
-from tests.conftest import PAPER, ROOT
+from tests.conftest import PAPER, ROOT, train_agent
 
 SMALL = {"runs": 6, "steps": 3000, "episode": 500}
 
@@ -51,7 +50,7 @@ def test_target_starts_from_the_baselines_initial_table_with_transferred_values(
     q_target, counts_target = result.tables["target"]
     q_base, counts_base = result.tables["baseline"]
     q_source, counts_source = result.tables["source"]
-    init = initial_tables(model.learner("greedy"), 81, run_seeds(phase_seed(4, 1), 6)).reshape(q_base.shape)
+    init = initial_tables(model.learner("greedy"), 81, 5, run_seeds(phase_seed(4, 1), 6)).reshape(q_base.shape)
     mapping = build_mapping(evaluate(model), "typeA", "typeB")
     for i in range(6):
         start = transfer(q_source[i], counts_source[i], mapping, "average", init[i])
@@ -107,7 +106,7 @@ def test_shared_and_aggregate_sources(sources, source_runs, tmp_path):
 
 def test_source_from_a_saved_table(model, tmp_path):
     table = tmp_path / "a.npz"
-    save_result(table, train(model, "typeA", "greedy", "paper", steps=5000, runs=1, seed=2), run=0)
+    save_result(table, train_agent(model, "typeA", "greedy", "paper", steps=5000, runs=1, seed=2), run=0)
     text = PAPER.read_text() + f'\nexperiment e {{ world paper; source typeA with greedy from "{table}"; target typeB with greedy }}\n'
     result = run_experiment(load(text), "e", **SMALL)
     assert result.arms == ("target", "baseline")

@@ -4,12 +4,14 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from semiotics.worlds.foraging import ForagingWorld
-from semiotics.worlds.grid import generate, make_layout
-from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR, MOVES
-from semiotics.worlds.rng import PyStream
 
 from semiotics.model.specs import WorldSpec
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.grid import generate, make_layout
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
+from semiotics.worlds.rng import PyStream
+
+MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))  # the paper's actions
 
 WORLD = WorldSpec("w", 15, 15, food=100)
 
@@ -27,7 +29,7 @@ def random_walk(world, stream, steps):
 
 @pytest.mark.parametrize("obstacles", [0, 20])
 def test_dynamics_keep_their_invariants(obstacles):
-    world = ForagingWorld(make_layout(replace(WORLD, obstacles=obstacles)), PyStream(77))
+    world = ForagingWorld(make_layout(replace(WORLD, obstacles=obstacles)), PyStream(77), MOVES)
     policy = PyStream(5)
     total = 0
     for before, _action, target, arrives_on_food, reward, food_before in random_walk(world, policy, 5000):
@@ -57,7 +59,7 @@ def test_respawn_is_uniform_over_empty_cells():
     """Chi-square: from one fixed configuration (an item just eaten), respawn many
     times; every empty cell that is not the agent's should be hit equally often."""
     layout = make_layout(WorldSpec("small", 5, 5, food=12))
-    world = ForagingWorld(layout, PyStream(123))
+    world = ForagingWorld(layout, PyStream(123), MOVES)
     eaten = int(np.flatnonzero(world.grid == FOOD)[0])
     world.grid[eaten] = EMPTY
     world.agent = eaten

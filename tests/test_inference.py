@@ -1,9 +1,9 @@
 """semiotics.logic.inference: queries, proofs (explain) and failures (whynot)."""
 
 import pytest
-from semiotics.grammar.syntax import Atom, Const
 
 from semiotics import SemioticsError, load
+from semiotics.grammar.syntax import Atom, Const
 from semiotics.logic.inference import Proof, evaluate, parse_atom
 from tests.conftest import ROOT
 

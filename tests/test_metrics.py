@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from scipy import stats
+
 from semiotics.learning.metrics import (
     arm_metrics,
     compare_arms,

@@ -3,13 +3,13 @@
 from dataclasses import replace
 
 import pytest
+
+from semiotics import LogicError, load
+from semiotics.logic.inference import evaluate
 from semiotics.worlds.foraging import ForagingWorld
 from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
 from semiotics.worlds.observe import build_observer
 from semiotics.worlds.rng import PyStream
-
-from semiotics import LogicError, load
-from semiotics.logic.inference import evaluate
 from tests.conftest import PAPER
 
 MODEL = load(PAPER)
@@ -27,7 +27,7 @@ def test_table_shapes_follow_the_alphabets():
 def test_observation_matches_the_grid(agent):
     world_spec = replace(MODEL.world("paper"), obstacles=15)
     observer = build_observer(evaluate(MODEL), agent, world_spec)
-    world = ForagingWorld(observer.layout, PyStream(8))
+    world = ForagingWorld(observer.layout, PyStream(8), observer.actions.moves)
     policy = PyStream(9)
     for _ in range(2000):
         world.step(policy.integer(5))
@@ -49,7 +49,7 @@ def test_first_sensor_is_the_most_significant_axis():
 
 def test_problem_space_agent_observes_its_cell():
     observer = build_observer(evaluate(MODEL), "xy", MODEL.world("paper"))
-    world = ForagingWorld(observer.layout, PyStream(3))
+    world = ForagingWorld(observer.layout, PyStream(3), observer.actions.moves)
     x, y = world.position()
     assert observer.index(world.grid, world.agent) == x * 15 + y
 

@@ -1,10 +1,10 @@
 """semiotics.grammar.parser: the language's syntax, positions and syntax errors."""
 
 import pytest
-from semiotics.grammar import parse
-from semiotics.grammar import syntax as ast
 
 from semiotics.errors import SignSyntaxError
+from semiotics.grammar import parse
+from semiotics.grammar import syntax as ast
 from tests.conftest import PAPER
 
 

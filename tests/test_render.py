@@ -2,21 +2,20 @@
 
 import numpy as np
 import pytest
+
+from semiotics.cli import main
 from semiotics.learning.tables import save_result
-from semiotics.learning.train import train
+from semiotics.logic.inference import evaluate
 from semiotics.worlds.foraging import ForagingWorld
 from semiotics.worlds.observe import build_observer
 from semiotics.worlds.render import render_text, rgb_array
 from semiotics.worlds.rng import PyStream
-
-from semiotics.cli import main
-from semiotics.logic.inference import evaluate
-from tests.conftest import PAPER
+from tests.conftest import PAPER, train_agent
 
 
 def test_text_and_frames_show_the_world(paper_model):
     observer = build_observer(evaluate(paper_model), "typeB", paper_model.world("paper"))
-    world = ForagingWorld(observer.layout, PyStream(0))
+    world = ForagingWorld(observer.layout, PyStream(0), observer.actions.moves)
     text = render_text(world.grid, world.agent, observer.layout)
     rows = text.splitlines()
     assert len(rows) == 17 and all(len(r) == 17 for r in rows)
@@ -35,7 +34,7 @@ def test_render_png_gif_and_view(tmp_path, capsys, paper_model):
 
 def test_render_acts_greedily_from_a_saved_table(tmp_path, capsys, paper_model):
     table = tmp_path / "t.npz"
-    save_result(table, train(paper_model, "typeB", "greedy", "paper", steps=5000, runs=1, seed=1), run=0)
+    save_result(table, train_agent(paper_model, "typeB", "greedy", "paper", steps=5000, runs=1, seed=1), run=0)
     assert main(["render", str(PAPER), "--world", "paper", "--agent", "typeB", "--table", str(table),
                  "--steps", "50"]) == 0
     assert capsys.readouterr().out.count("@") == 1

@@ -2,17 +2,18 @@
 
 import numpy as np
 import pytest
-from semiotics.learning.tables import load_table, save_result, save_table
-from semiotics.learning.train import train
-from semiotics.worlds.observe import build_observer
 
 from semiotics import DataError
+from semiotics.learning.tables import load_table, save_result, save_table
 from semiotics.logic.inference import evaluate
+from semiotics.network.actions import PAPER_ACTIONS
+from semiotics.worlds.observe import build_observer
+from tests.conftest import train_agent
 
 
 @pytest.fixture(scope="module")
 def result(paper_model):
-    return train(paper_model, "typeB", "greedy", "paper", steps=3000, runs=2, seed=3)
+    return train_agent(paper_model, "typeB", "greedy", "paper", steps=3000, runs=2, seed=3)
 
 
 def test_round_trip_keeps_arrays_and_description(tmp_path, result, paper_model):
@@ -43,11 +44,12 @@ def test_a_table_for_other_sensors_is_rejected(tmp_path, result, paper_model):
 def test_wrong_shapes_are_rejected(tmp_path):
     path = tmp_path / "w.npz"
     save_table(path, np.zeros((1, 3, 3, 3, 4)), np.zeros((1, 3, 3, 3, 4), np.int64), agent="typeB",
-               sensors=("S1", "S2", "S3", "S4", "S5"), alphabets=(("a",),) + (("f", "o", "e"),) * 4)
+               sensors=("S1", "S2", "S3", "S4", "S5"), alphabets=(("a",),) + (("f", "o", "e"),) * 4,
+               actions=PAPER_ACTIONS)
     with pytest.raises(DataError, match="q has shape"):
         load_table(path)
     save_table(path, np.zeros((1, 3, 5)), np.zeros((1, 3, 4), np.int64), agent="t",
-               sensors=("S1", "S2"), alphabets=(("a",), ("f", "o", "e")))
+               sensors=("S1", "S2"), alphabets=(("a",), ("f", "o", "e")), actions=PAPER_ACTIONS)
     with pytest.raises(DataError, match="counts has shape"):
         load_table(path)
 

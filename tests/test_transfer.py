@@ -4,9 +4,9 @@ import itertools
 
 import numpy as np
 import pytest
-from semiotics.learning.transfer import aggregate, transfer
 
 from semiotics import ConfigurationError, DataError, load
+from semiotics.learning.transfer import aggregate, transfer
 from semiotics.logic.inference import evaluate
 from semiotics.network.mapping import build_mapping
 from tests.conftest import PAPER

@@ -1,16 +1,19 @@
-"""The foraging dynamics, in plain Python: the reference the engine must match.
+"""The foraging dynamics, in plain Python: the reference the compiled step must match.
 
-Actions 0 left, 1 right, 2 up, 3 down, 4 stay. Moving into an obstacle leaves
-the agent in place. Arriving on food gives reward 1; the item is removed and
+An action is a move (dx, dy) (the agent's action signs; the paper's are left,
+right, up, down, stay). Moving into an obstacle leaves the agent in place. Arriving on food gives reward 1; the item is removed and
 at once re-created on a uniform empty cell (no obstacle, no food, not the
 agent's cell).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+
 from semiotics.worlds.grid import Generated, Layout, generate
-from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR, MOVES
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
 from semiotics.worlds.rng import PyStream
 
 __all__ = ["ForagingWorld"]
@@ -23,21 +26,23 @@ class ForagingWorld:
     --------
     >>> from semiotics.model.specs import WorldSpec
     >>> from semiotics.worlds.grid import make_layout
-    >>> world = ForagingWorld(make_layout(WorldSpec("w", 5, 5, food=3)), PyStream(1))
+    >>> moves = ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))
+    >>> world = ForagingWorld(make_layout(WorldSpec("w", 5, 5, food=3)), PyStream(1), moves)
     >>> int((world.grid == FOOD).sum())
     3
     >>> world.step(4)
     0
     """
 
-    def __init__(self, layout: Layout, stream: PyStream, generated: Generated | None = None) -> None:
+    def __init__(self, layout: Layout, stream: PyStream, moves: Sequence[tuple[int, int]],
+                 generated: Generated | None = None) -> None:
         self.layout = layout
         self.stream = stream
         state = generated if generated is not None else generate(layout, stream)
         self.grid: np.ndarray = state.grid.copy()
         self.free: np.ndarray = state.free
         self.agent: int = state.agent
-        self._moves = [dy * layout.padded_width + dx for dx, dy in MOVES]
+        self._moves = [dy * layout.padded_width + dx for dx, dy in moves]
 
     def step(self, action: int) -> int:
         """Apply one action; return the reward (1 when arriving on food)."""

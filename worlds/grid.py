@@ -9,11 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
-from semiotics.worlds.rng import PyStream
 
 from semiotics.errors import ConfigurationError
 from semiotics.model.specs import WorldSpec
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
+from semiotics.worlds.rng import PyStream
 
 __all__ = ["Layout", "make_layout", "generate", "Generated"]
 

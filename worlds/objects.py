@@ -1,12 +1,13 @@
-"""What a cell can hold, and the actions.
+"""What a cell can hold.
 
 Cells hold at most one static thing (codes below); the agent is kept apart.
 A sensor reports the topmost object of its cell: agent > food > obstacle > empty.
+The actions are signs of the model (:mod:`semiotics.network.actions`).
 """
 
 from __future__ import annotations
 
-__all__ = ["EMPTY", "BORDER", "INTERIOR", "FOOD", "AGENT", "CODES", "MOVES", "ACTION_NAMES", "N_ACTIONS"]
+__all__ = ["EMPTY", "BORDER", "INTERIOR", "FOOD", "AGENT", "CODES", "N_CODES"]
 
 EMPTY = 0
 BORDER = 1  # the obstacle around the field
@@ -16,6 +17,5 @@ AGENT = 4  # never stored in the grid: only what the centre of the agent's cell 
 
 #: Code -> what it is.
 CODES = {EMPTY: "empty", BORDER: "border obstacle", INTERIOR: "interior obstacle", FOOD: "food", AGENT: "agent"}
-
-# The actions are the sign model's (semiotics.model.specs): 0 left, 1 right, 2 up, 3 down, 4 stay.
-from semiotics.model.specs import ACTION_NAMES, MOVES, N_ACTIONS  # noqa: E402
+#: Number of codes (columns of an observer's lookup table).
+N_CODES = len(CODES)

@@ -13,11 +13,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from semiotics.worlds.grid import Layout, make_layout
-from semiotics.worlds.objects import AGENT, BORDER, CODES, EMPTY, FOOD, INTERIOR
 
 from semiotics.errors import LogicError
 from semiotics.model.specs import WorldSpec
+from semiotics.network.actions import Actions, agent_actions
+from semiotics.worlds.grid import Layout, make_layout
+from semiotics.worlds.kernels import Sensing
+from semiotics.worlds.objects import AGENT, BORDER, CODES, EMPTY, FOOD, INTERIOR, N_CODES
 
 if TYPE_CHECKING:
     from semiotics.logic.inference import Interpretation
@@ -48,6 +50,10 @@ class Observer:
     arrival_bonus
         Added to the state index at the step the agent arrives on food (a
         centre sensor that shows the cell's contents reads food then, not empty).
+    actions
+        The agent's actions, in the order of its table's action axis.
+    world
+        The world block the layout was made from.
     """
 
     agent: str
@@ -57,7 +63,19 @@ class Observer:
     lookup: np.ndarray
     strides: np.ndarray
     coordinates: bool
-    arrival_bonus: int = 0
+    arrival_bonus: int
+    actions: Actions
+    world: WorldSpec
+
+    def sensing(self) -> Sensing:
+        """The arrays the compiled observation reads (:func:`semiotics.worlds.kernels.observe`)."""
+        layout = self.layout
+        return Sensing(self.offsets, self.lookup, self.strides, self.coordinates, layout.padded_width,
+                       layout.margin, layout.height, int(self.arrival_bonus))
+
+    def flat_moves(self) -> np.ndarray:
+        """Each action's move as an offset in the flat grid, in table order."""
+        return np.array([dy * self.layout.padded_width + dx for dx, dy in self.actions.moves], dtype=np.int64)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -127,14 +145,16 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec)
 
     model = interpretation.require_model()
     sign = model.agent(agent)
+    actions = agent_actions(interpretation, agent)
     if sign.coordinates:
-        layout = make_layout(world, 1)
+        layout = make_layout(world, max(1, actions.reach))
         axes = (("x", tuple(str(x) for x in range(world.width))), ("y", tuple(str(y) for y in range(world.height))))
-        return Observer(agent, axes, layout, np.zeros(0, np.int64), np.zeros((0, 5), np.int64),
-                        np.array([world.height, 1], np.int64), True)
+        return Observer(agent, axes, layout, np.zeros(0, np.int64), np.zeros((0, N_CODES), np.int64),
+                        np.array([world.height, 1], np.int64), True, 0, actions, world)
     cells = [model.sign(s).cell or (0, 0) for s in sign.sensors]
     reach = max((max(abs(dx), abs(dy)) for dx, dy in cells), default=1)
-    layout = make_layout(world, reach)
+    # The margin of border cells covers every sensor and every move.
+    layout = make_layout(world, max(reach, actions.reach))
     roles = {EMPTY: world.empty_sign, BORDER: world.border, INTERIOR: world.interior_sign,
              FOOD: world.food_sign, AGENT: _self_object(interpretation)}
     parents: dict[str, list[str]] = {}
@@ -144,7 +164,7 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec)
     sensor_axes: list[tuple[str, tuple[str, ...]]] = []
     contents = interpretation.holds("centre_shows_contents", ())
     centre_axes: list[tuple[int, int]] = []  # (axis, food reading - empty reading)
-    lookup = np.full((len(cells), 5), -1, dtype=np.int64)
+    lookup = np.full((len(cells), N_CODES), -1, dtype=np.int64)
     for k, (sensor, (dx, dy)) in enumerate(zip(sign.sensors, cells, strict=True)):
         axis = alphabet(interpretation, sensor)
         sensor_axes.append((sensor, axis.alphabet))
@@ -182,4 +202,4 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec)
     shape = [len(a) for _, a in sensor_axes]
     strides = np.array([math.prod(shape[k + 1:]) for k in range(len(shape))], dtype=np.int64)
     arrival = sum(int(strides[k]) * delta for k, delta in centre_axes)
-    return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False, arrival)
+    return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False, arrival, actions, world)

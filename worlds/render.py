@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
 from semiotics.worlds.grid import Layout
 from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
 

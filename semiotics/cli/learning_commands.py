@@ -58,7 +58,7 @@ def _render(args: argparse.Namespace) -> int:
         table = load_table(args.table, observer)
         q = table.q if table.runs is None else table.q[0]
         q = q.reshape(observer.n_states, -1)
-    world = ForagingWorld(observer.layout, PyStream(args.seed))
+    world = ForagingWorld(observer.layout, PyStream(args.seed), observer.actions.moves)
     chooser = PyStream(args.seed + 1)
     steps = args.steps if args.steps is not None else (300 if suffix == ".gif" else 0)
     frames = [rgb_array(world.grid, world.agent, observer.layout)] if suffix == ".gif" else []
@@ -67,7 +67,7 @@ def _render(args: argparse.Namespace) -> int:
         if q is not None:
             action = int(np.argmax(q[observer.index(world.grid, world.agent)]))
         else:
-            action = chooser.integer(5)
+            action = chooser.integer(len(observer.actions))
         food += world.step(action)
         if suffix == ".gif":
             frames.append(rgb_array(world.grid, world.agent, observer.layout))
@@ -260,9 +260,11 @@ def _transfer(args: argparse.Namespace) -> int:
     table = load_table(args.table, source_obs)
     qs = table.q if table.runs is not None else table.q[None]
     cs = table.counts if table.runs is not None else table.counts[None]
-    shape = (*target_obs.shape, 5)
+    n_actions = len(target_obs.actions)
+    shape = (*target_obs.shape, n_actions)
     if args.learner:
-        init = initial_tables(model.learner(args.learner), target_obs.n_states, run_seeds(args.seed, len(qs)))
+        init = initial_tables(model.learner(args.learner), target_obs.n_states, n_actions,
+                              run_seeds(args.seed, len(qs)))
         init = init.reshape(len(qs), *shape)
     else:
         init = np.zeros((len(qs), *shape))
@@ -271,7 +273,7 @@ def _transfer(args: argparse.Namespace) -> int:
     if table.runs is None:
         result, counts = result[0], counts[0]
     save_table(args.output, result, counts, agent=args.target, sensors=target_obs.sensors,
-               alphabets=tuple(a for _, a in target_obs.axes),
+               alphabets=tuple(a for _, a in target_obs.axes), actions=target_obs.actions.names,
                extra={"transferred_from": str(args.table), "method": args.method, "source": args.source})
     out(f"{args.output}: {args.target} table {result.shape} from {args.source} ({args.method})\n")
     return 0

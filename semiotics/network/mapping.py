@@ -17,19 +17,19 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from semiotics.errors import ConfigurationError, LogicError
 from semiotics.grammar.syntax import Text
-from semiotics.model.specs import MOVES, N_ACTIONS
+from semiotics.network.actions import Actions, agent_actions
 
 if TYPE_CHECKING:
     from semiotics.logic.inference import Interpretation
 
-__all__ = ["Axis", "Mapping", "build_mapping", "alphabet", "action_indexes", "relation_name", "RELATIONS"]
+__all__ = ["Axis", "Mapping", "build_mapping", "alphabet", "relation_name", "RELATIONS", "ACTION_RELATIONS"]
 
 
 @dataclass(frozen=True)
@@ -65,8 +65,12 @@ class Mapping:
         For each matched target axis, a boolean matrix (target readings x
         source readings): which source readings a target reading generates
         (``reading_corresponds``); None for an unmatched axis.
+    source_actions, target_actions
+        Each agent's actions, in table order.
     action_map
-        Boolean (target actions x source actions), from ``action_corresponds``.
+        Boolean (target actions x source actions), from ``action_corresponds``
+        (or ``action_corresponds_by_move``); a target action with no source
+        partner has a row of False (it keeps its initial values in a transfer).
     relation
         The correspondence relation the sensors were matched with.
 
@@ -89,8 +93,10 @@ class Mapping:
     target_axes: tuple[Axis, ...]
     target_to_source: tuple[int | None, ...]
     source_to_target: tuple[int | None, ...]
+    source_actions: Actions
+    target_actions: Actions
+    action_map: np.ndarray
     value_maps: tuple[np.ndarray | None, ...] = ()
-    action_map: np.ndarray = field(default_factory=lambda: np.eye(N_ACTIONS, dtype=bool))
     relation: str = "corresponds"
 
     # ---- shapes ------------------------------------------------------------
@@ -203,8 +209,12 @@ class Mapping:
             lines.append(f"  target {axis.sensor} <- source {source.sensor}: {', '.join(pairs)}")
         free = [self.source_axes[j].sensor for j in self.free_source_axes]
         lines.append(f"  free source sensors (averaged over): {', '.join(free) if free else 'none'}")
-        if not np.array_equal(self.action_map, np.eye(N_ACTIONS, dtype=bool)):
-            lines.append(f"  actions: {self.action_map.astype(int).tolist()}")
+        same = self.source_actions == self.target_actions and np.array_equal(
+            self.action_map, np.eye(len(self.target_actions), dtype=bool))
+        if not same:
+            for i, name in enumerate(self.target_actions.names):
+                partners = [self.source_actions.names[j] for j in np.flatnonzero(self.action_map[i])]
+                lines.append(f"  target action {name} <- source {'|'.join(partners) if partners else '(none: initial values)'}")
         return "\n".join(lines)
 
 
@@ -236,37 +246,11 @@ def relation_name(mapping: str, table: dict[str, str] = RELATIONS) -> str:
     return table.get(mapping, mapping)
 
 
-def action_indexes(interpretation: Interpretation) -> dict[str, int]:
-    """Each action sign's index on the table's action axis (the index of its move).
-
-    Raises
-    ------
-    LogicError
-        When the actions are not exactly the world's five moves.
-    """
-    found: dict[str, tuple[int, int]] = {}
-    for name, dx, dy in interpretation.facts("action"):
-        found[str(name)] = (int(dx), int(dy))
-    moves = sorted(found.values())
-    if len(found) != N_ACTIONS or sorted(MOVES) != moves:
-        listed = ", ".join(f"{n} move({dx}, {dy})" for n, (dx, dy) in sorted(found.items()))
-        raise LogicError(
-            f"the actions must be exactly the five moves left, right, up, down and stay; found: {listed or 'none'}",
-            None,
-            "declare one action sign per move, e.g. sign west { action move(-1, 0) }",
-        )
-    return {name: MOVES.index(move) for name, move in found.items()}
-
-
-def _action_map(interpretation: Interpretation, relation: str) -> np.ndarray:
-    index = action_indexes(interpretation)
-    matrix = np.zeros((N_ACTIONS, N_ACTIONS), dtype=bool)
-    for target, source in interpretation.facts(relation):
-        if str(target) in index and str(source) in index:
-            matrix[index[str(target)], index[str(source)]] = True
-    missing = [name for name, i in index.items() if not matrix[i].any()]
-    if missing:
-        raise LogicError(f"action {missing[0]} has no corresponding source action under {relation}")
+def _action_map(interpretation: Interpretation, relation: str, source: Actions, target: Actions) -> np.ndarray:
+    matrix = np.zeros((len(target), len(source)), dtype=bool)
+    for t_name, s_name in interpretation.facts(relation):
+        if str(t_name) in target.names and str(s_name) in source.names:
+            matrix[target.index(str(t_name)), source.index(str(s_name))] = True
     return matrix
 
 
@@ -363,6 +347,11 @@ def build_mapping(interpretation: Interpretation, source: str, target: str, *,
     for t, s in enumerate(target_to_source):
         if s is not None:
             source_to_target[s] = t
+    source_actions, target_actions = agent_actions(interpretation, source), agent_actions(interpretation, target)
+    action_map = _action_map(interpretation, relation_name(actions, ACTION_RELATIONS), source_actions, target_actions)
+    if not action_map.any():
+        raise LogicError(f"no action of '{target}' corresponds to an action of '{source}' under "
+                         f"{relation_name(actions, ACTION_RELATIONS)}", target_sign.position,
+                         "try 'actions by_move', or add action_corresponds facts")
     return Mapping(source, target, source_axes, target_axes, tuple(target_to_source), tuple(source_to_target),
-                   tuple(value_maps), _action_map(interpretation, relation_name(actions, ACTION_RELATIONS)),
-                   relation)
+                   source_actions, target_actions, action_map, tuple(value_maps), relation)

@@ -47,14 +47,16 @@ def symmetry_images(interpretation: Interpretation, agent: str, group: str) -> l
     >>> [(i.name, i.axes, i.actions) for i in images][:2]
     [('identity', (0, 1, 2, 3, 4), (0, 1, 2, 3, 4)), ('rot90', (0, 2, 3, 4, 1), (2, 3, 1, 0, 4))]
     """
-    from semiotics.network.mapping import action_indexes, alphabet
+    from semiotics.network.actions import agent_actions
+    from semiotics.network.mapping import alphabet
 
     if group not in GROUPS:
         raise ConfigurationError(f"unknown symmetry '{group}'", None, "symmetries: " + ", ".join(GROUPS))
     if group == "none":
         return []
     sign = interpretation.require_model().agent(agent)
-    actions = action_indexes(interpretation)
+    acts = agent_actions(interpretation, agent)
+    actions = {name: i for i, name in enumerate(acts.names)}
     order = ["identity", "rot90", "rot180", "rot270", "flip_x", "flip_y", "transpose", "antitranspose"]
     members = sorted({str(g) for grp, g in interpretation.facts("symmetry_group") if grp == group},
                      key=lambda g: (order.index(g) if g in order else len(order), g))
