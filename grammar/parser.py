@@ -261,11 +261,7 @@ class _ToSyntax(Transformer[Token, Any]):
                 meanings.append(value)
             elif kind == "action":
                 actions.append(value)
-        parent = None
-        parent_pos = None
-        if isinstance(parent_tok, Token) and parent_tok.type == "NAME":
-            parent = str(parent_tok)
-            parent_pos = self._pos(parent_tok)
+        parent = str(parent_tok) if isinstance(parent_tok, Token) and parent_tok.type == "NAME" else None
         return ast.SignDecl(
             str(name),
             parent,
@@ -275,7 +271,6 @@ class _ToSyntax(Transformer[Token, Any]):
             tuple(actions),
             self._pos(keyword),
             tuple(label_pos),
-            parent_pos,
         )
 
     # ---- blocks ---------------------------------------------------------------

@@ -254,7 +254,6 @@ class SignDecl:
     label_positions: tuple[Position | None, ...] = field(
         default=(), compare=False, repr=False
     )
-    parent_position: Position | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)

@@ -66,7 +66,7 @@ class Traces(NamedTuple):
     rewards: np.ndarray
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def _choose(q: np.ndarray, r: int, s: int, kind: int, epsilon: float, temperature: float,
             streams: np.ndarray, weights: np.ndarray) -> int:
     n = q.shape[2]

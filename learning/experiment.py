@@ -397,7 +397,7 @@ def _finish(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Pl
             tables["source"] = (plan.shared[0], plan.shared[1])
     result = ExperimentResult(spec, arms, curves, metrics, config, tables)
     if directory is not None:
-        _write_outputs(model, result, directory, plan)
+        _write_outputs(result, directory, plan)
     return result
 
 
@@ -413,7 +413,7 @@ def curves_csv(result: ExperimentResult) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _write_outputs(model: Model, result: ExperimentResult, directory: Path, plan: _Plan) -> None:
+def _write_outputs(result: ExperimentResult, directory: Path, plan: _Plan) -> None:
     from semiotics.learning.plots import curves_png
 
     directory.mkdir(parents=True, exist_ok=True)

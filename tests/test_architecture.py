@@ -93,3 +93,25 @@ def test_no_private_name_of_another_module(module):
 def test_nothing_imports_the_front_door_from_inside():
     inside = [m for m, target, _ in GRAPH.edges if target == "semiotics" and m not in ("semiotics", "semiotics.__main__")]
     assert inside == []
+
+
+@pytest.mark.parametrize(("file", "experiment"), [("paper", "fig5_aggregate"), ("beyond", "rotations_softmax"),
+                                                  ("king", "king_to_rook")])
+def test_an_experiment_interprets_its_model_once(file, experiment, monkeypatch):
+    """Observers, the mapping, the symmetries and every arm share one interpretation."""
+    import semiotics.logic.inference as inference
+    from semiotics import load
+    from semiotics.learning.experiment import run_experiment
+    from tests.conftest import ROOT
+
+    model = load(ROOT / "examples" / f"{file}.sign")
+    calls = []
+    original = inference.evaluate_program
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(inference, "evaluate_program", counting)
+    run_experiment(model, experiment, runs=2, steps=300, episode=100)
+    assert len(calls) == 1

@@ -12,7 +12,7 @@ agent's way of reading its state off the grid as a :class:`Sensing` (numba
 accepts both named tuples as arguments).
 
 The kernels allocate nothing, so they are compiled without numba's reference
-counting (``_nrt=False``): a call from the learners' loop then passes its
+counting (``forceinline=True``): a call from the learners' loop then passes its
 arrays without the atomic increments and decrements that would otherwise
 halve the speed of the loop (measured; see ``benchmarks/engine.py``).
 """
@@ -67,7 +67,7 @@ class Sensing(NamedTuple):
     arrival: int  # added to the index at a step that arrives on food
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def draw(streams: np.ndarray, r: int) -> float:
     """The next number in [0, 1) of run ``r``'s splitmix64 stream (53 bits)."""
     s = streams[r] + _GOLDEN
@@ -78,7 +78,7 @@ def draw(streams: np.ndarray, r: int) -> float:
     return float(z >> _S11) * _TO_UNIT
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def observe(grid: np.ndarray, cell: int, sensing: Sensing) -> int:
     """The state index of an agent at ``cell`` (the arrival bonus excluded)."""
     if sensing.coordinates:
@@ -91,7 +91,7 @@ def observe(grid: np.ndarray, cell: int, sensing: Sensing) -> int:
     return s
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def respawn(grid: np.ndarray, free: np.ndarray, n_free: int, agent: int, streams: np.ndarray, r: int) -> None:
     """Put a food item on a uniform free cell that holds neither food nor the
     agent, drawing from run ``r``'s stream until one fits."""
@@ -102,7 +102,7 @@ def respawn(grid: np.ndarray, free: np.ndarray, n_free: int, agent: int, streams
             return
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def step(grid: np.ndarray, free: np.ndarray, n_free: int, agent: int, move: int, streams: np.ndarray,
          r: int) -> tuple[int, int]:
     """Move an agent from cell ``agent`` by the flat offset ``move``; return its new cell and the reward.

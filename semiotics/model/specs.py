@@ -19,20 +19,7 @@ __all__ = [
     "LearnerSpec",
     "ArmSpec",
     "ExperimentSpec",
-    "SIGN_KINDS",
-    "MOVES",
-    "ACTION_NAMES",
-    "N_ACTIONS",
 ]
-
-#: The paper's actions, the same for every agent, as (dx, dy) moves in table
-#: order: 0 left, 1 right, 2 up, 3 down, 4 stay (y grows downwards).
-MOVES: tuple[tuple[int, int], ...] = ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))
-ACTION_NAMES = ("left", "right", "up", "down", "stay")
-N_ACTIONS = len(MOVES)
-
-#: Kinds of sign, decided by the sign's fields.
-SIGN_KINDS = ("object", "sensor", "agent", "action")
 
 
 @dataclass(frozen=True)

@@ -75,6 +75,11 @@ def agent_actions(interpretation: Interpretation, agent: str) -> Actions:
     moves: dict[str, set[tuple[int, int]]] = {}
     for name, dx, dy in interpretation.facts("action"):
         moves.setdefault(str(name), set()).add((int(dx), int(dy)))
+    for fact in model.facts:
+        if fact.predicate == "agent_action" and len(fact.args) == 2 and str(fact.args[0]) == agent \
+                and str(fact.args[1]) not in moves:
+            raise LogicError(f"agent_action({agent}, {fact.args[1]}): '{fact.args[1]}' is not an action",
+                             fact.position, "actions: " + ", ".join(sorted(moves)))
     names = {str(a) for g, a in interpretation.facts("acts") if str(g) == agent}
     declared = {s.name: i for i, s in enumerate(model.signs_of_kind("action"))}
 

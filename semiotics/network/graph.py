@@ -14,10 +14,7 @@ if TYPE_CHECKING:
     from semiotics.model import Model
     from semiotics.model.specs import Fact
 
-__all__ = ["build_network", "node_id", "add_derived", "to_dot", "to_json", "NODE_KINDS"]
-
-#: Node kinds, as the ``kind`` attribute says them.
-NODE_KINDS = ("object", "sensor", "agent", "action", "world", "learner", "experiment", "constant")
+__all__ = ["build_network", "node_id", "add_derived", "to_dot", "to_json"]
 
 
 def node_id(value: Value) -> str:
