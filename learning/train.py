@@ -22,6 +22,7 @@ from semiotics.errors import ConfigurationError, DataError
 from semiotics.learning.engine import (
     POLICY_ARGMAX,
     POLICY_SOFTMAX,
+    Acting,
     Carry,
     Policy,
     Tables,
@@ -150,6 +151,14 @@ def _policy(learner: LearnerSpec) -> Policy:
                   float(learner.gamma), learner.update == "sarsa")
 
 
+def _acting(obs: Observer) -> Acting:
+    if obs.allowed is None:
+        empty = np.ones((1, 1), dtype=np.bool_)
+        return Acting(obs.flat_moves(), empty, np.ones(1, dtype=np.int64), False)
+    allowed = np.ascontiguousarray(obs.allowed, dtype=np.bool_)
+    return Acting(obs.flat_moves(), allowed, allowed.sum(axis=1).astype(np.int64), True)
+
+
 #: Env-steps per chunk of the compiled loop (all runs together): small enough
 #: that Ctrl-C and progress are answered within a fraction of a second.
 CHUNK_ENV_STEPS = 4_000_000
@@ -174,12 +183,12 @@ def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, epis
     tables = Tables(q, counts)
     policy = _policy(setup.learner)
     carry = Carry(np.zeros(runs, dtype=np.int64), np.zeros(runs, dtype=np.int64))
-    sensing, moves = obs.sensing(), obs.flat_moves()
-    begin(tables, worlds, sensing, policy, carry)
+    sensing, acting = obs.sensing(), _acting(obs)
+    begin(tables, worlds, sensing, policy, acting, carry)
     chunk = max(1, CHUNK_ENV_STEPS // max(runs, 1))
     for first in range(0, steps, chunk):
         last = min(steps, first + chunk)
-        advance(tables, worlds, sensing, moves, policy, carry, first, last, episode, traces)
+        advance(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces)
         if on_chunk is not None:
             on_chunk(last)
     return {"food": traces.food, "positions": traces.positions, "rewards": traces.rewards,

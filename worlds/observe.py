@@ -54,6 +54,9 @@ class Observer:
         The agent's actions, in the order of its table's action axis.
     world
         The world block the layout was made from.
+    allowed
+        The actions its meaning permits in each state, (n_states, n_actions)
+        bool, or None when every action is permitted everywhere.
     """
 
     agent: str
@@ -66,6 +69,13 @@ class Observer:
     arrival_bonus: int
     actions: Actions
     world: WorldSpec
+    allowed: np.ndarray | None = None
+
+    def permitted(self, state: int) -> np.ndarray:
+        """The indexes of the actions permitted in state ``state``."""
+        if self.allowed is None:
+            return np.arange(len(self.actions))
+        return np.flatnonzero(self.allowed[state])
 
     def sensing(self) -> Sensing:
         """The arrays the compiled observation reads (:func:`semiotics.worlds.kernels.observe`)."""
@@ -132,14 +142,20 @@ def _readable(role: str, alphabet: tuple[str, ...], parents: dict[str, list[str]
     return None
 
 
-def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec) -> Observer:
+def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec, *, meaning: bool = True) -> Observer:
     """The observer of ``agent`` in ``world``, from the model's interpretation.
+
+    With ``meaning`` (the default), the actions the agent's meaning permits in
+    each state (``can``/``cannot``, :mod:`semiotics.network.meaning`) are
+    ``allowed``; without, or when the meaning says nothing of actions, every
+    action is permitted.
 
     Raises
     ------
     LogicError
         When a sensor cannot read something the world can show it (its
-        alphabet, from ``reads``, lacks that object sign).
+        alphabet, from ``reads``, lacks that object sign), or when the meaning
+        permits no action in some state.
     """
     from semiotics.network.mapping import alphabet
 
@@ -150,7 +166,8 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec)
         layout = make_layout(world, max(1, actions.reach))
         axes = (("x", tuple(str(x) for x in range(world.width))), ("y", tuple(str(y) for y in range(world.height))))
         return Observer(agent, axes, layout, np.zeros(0, np.int64), np.zeros((0, N_CODES), np.int64),
-                        np.array([world.height, 1], np.int64), True, 0, actions, world)
+                        np.array([world.height, 1], np.int64), True, 0, actions, world,
+                        _allowed(interpretation, agent, world) if meaning else None)
     cells = [model.sign(s).cell or (0, 0) for s in sign.sensors]
     reach = max((max(abs(dx), abs(dy)) for dx, dy in cells), default=1)
     # The margin of border cells covers every sensor and every move.
@@ -202,4 +219,15 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec)
     shape = [len(a) for _, a in sensor_axes]
     strides = np.array([math.prod(shape[k + 1:]) for k in range(len(shape))], dtype=np.int64)
     arrival = sum(int(strides[k]) * delta for k, delta in centre_axes)
-    return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False, arrival, actions, world)
+    return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False, arrival, actions, world,
+                    _allowed(interpretation, agent, world) if meaning else None)
+
+
+def _allowed(interpretation: Interpretation, agent: str, world: WorldSpec) -> np.ndarray | None:
+    from semiotics.network.meaning import agent_meaning, check_permits
+
+    found = agent_meaning(interpretation, agent, world)
+    if not found.constrains:
+        return None
+    check_permits(found)
+    return found.mask.reshape(found.n_states, len(found.actions))

@@ -300,7 +300,7 @@ class Interpretation:
             if depth == len(rule.body):
                 break
             literal = rule.body[depth]
-            for extended in self._extend(literal, current):
+            for extended in self.extend(literal, current):
                 stack.append((depth + 1, extended))
         depth, current = best
         if depth >= len(rule.body):  # pragma: no cover - the fact would hold
@@ -313,7 +313,8 @@ class Interpretation:
             return (text, f"{_substitute(literal.atom, current)} holds")
         return (text, "the comparison is false")
 
-    def _extend(self, literal: Atom | Negation | Comparison, binding: dict[str, Any]) -> Iterator[dict[str, Any]]:
+    def extend(self, literal: Atom | Negation | Comparison, binding: dict[str, Any]) -> Iterator[dict[str, Any]]:
+        """Every extension of ``binding`` (variable name -> value) that makes ``literal`` true here."""
         if isinstance(literal, Atom):
             ground = _bind_atom(literal, binding)
             for _, found in ground_atoms(self.db, ground):

@@ -1,0 +1,392 @@
+"""The meaning of an agent sign: its rules, evaluated in every state of the agent.
+
+Inside ``meaning { ... }`` the framework provides, for each state, the atoms
+``observes(SENSOR, OBJECT)`` (what each sensor reads) or, for a problem-space
+agent, ``at(X, Y)``; every fact and relation of the file and the prelude can
+be joined with them. A meaning rule may derive any predicate; two have a
+fixed role: ``can(ACTION)`` (when it holds in some state, the actions of a
+state are exactly those it names) and ``cannot(ACTION)`` (removes an action,
+after ``can``).
+
+All states are evaluated in one pass: every relation that depends on the
+state (``observes``, ``at`` and the heads of meaning rules) holds, for each of
+its ground tuples, a boolean array over the agent's states. A rule body joins
+its literals as Datalog does, the state-free literals through the model's
+:class:`~semiotics.logic.inference.Interpretation`, the state literals by
+intersecting (``not``: subtracting) their arrays; each stratum is iterated to
+its fixpoint. This is the Datalog program lifted by a state argument, with
+the state argument stored as a bit array, so 531,441 states cost about as
+much as a few. A brute-force evaluation, one engine run per state with that
+state's ``observes`` facts, gives the same answers (the tests compare them).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from semiotics.errors import ConfigurationError, LogicError, SemioticsError
+from semiotics.grammar.syntax import Atom, Clause, Const, Negation, Var
+from semiotics.model.specs import Fact, Sign, WorldSpec
+from semiotics.network.actions import Actions, agent_actions
+from semiotics.network.mapping import Axis, alphabet
+
+if TYPE_CHECKING:
+    from semiotics.logic.inference import Interpretation, Proof
+
+__all__ = ["Meaning", "agent_meaning", "meaning_rules", "check_permits", "STATE_PREDICATES"]
+
+#: Predicates the framework provides in each state: name -> arity.
+STATE_PREDICATES = {"observes": 2, "at": 2}
+#: Predicates with a fixed role in the mask.
+ROLES = ("can", "cannot")
+
+Key = tuple[Any, ...]
+Relation = dict[Key, np.ndarray]
+
+
+def meaning_rules(interpretation: Interpretation, agent: str) -> tuple[Clause, ...]:
+    """The agent's meaning rules: its own, then those it inherits from the agent
+    signs it is a kind of (``sign typeC : typeA``), nearest first.
+
+    Raises
+    ------
+    LogicError
+        When a rule names, in ``observes``, a sensor the agent does not have.
+    """
+    model = interpretation.require_model()
+    sign = model.agent(agent)
+    rules: list[Clause] = []
+    seen = set()
+    current: Sign | None = sign
+    while current is not None and current.name not in seen:
+        seen.add(current.name)
+        rules.extend(current.meaning)
+        parent = model.find_sign(current.parent) if current.parent else None
+        current = parent if parent is not None and parent.kind == "agent" else None
+    errors: list[SemioticsError] = []
+    for rule in rules:
+        for literal in rule.body:
+            atom = literal.atom if isinstance(literal, Negation) else literal
+            if isinstance(atom, Atom) and atom.predicate == "observes" and atom.args \
+                    and isinstance(atom.args[0], Const) and str(atom.args[0].value) not in sign.sensors:
+                errors.append(LogicError(
+                    f"this meaning rule reads sensor '{atom.args[0].value}', which '{agent}' does not have",
+                    atom.position or rule.position,
+                    f"'{agent}' has {', '.join(sign.sensors) or 'no sensors'}"))
+    if errors:
+        from semiotics.errors import ErrorGroup
+
+        raise errors[0] if len(errors) == 1 else ErrorGroup(errors)
+    return tuple(rules)
+
+
+@dataclass(frozen=True, eq=False)
+class Meaning:
+    """What an agent's meaning says in each of its states.
+
+    Attributes
+    ----------
+    agent
+        The agent sign's name.
+    axes
+        The agent's state axes (sensors and their readings), as in its table.
+    actions
+        The agent's actions, as on its table's action axis.
+    relations
+        For each predicate the rules derive: ground arguments -> a boolean
+        array over the states (flat, C order of the table).
+    rules
+        The meaning rules that were evaluated.
+    """
+
+    agent: str
+    axes: tuple[Axis, ...]
+    actions: Actions
+    relations: dict[str, Relation]
+    rules: tuple[Clause, ...]
+    interpretation: Any
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The state axes of the agent's table."""
+        return tuple(a.size for a in self.axes)
+
+    @property
+    def n_states(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def constrains(self) -> bool:
+        """True when the meaning derives ``can`` or ``cannot`` somewhere."""
+        return any(self.relations.get(role) for role in ROLES)
+
+    @property
+    def mask(self) -> np.ndarray:
+        """The permitted actions, shape (*state axes, n_actions): with ``can``
+        in some state, exactly its actions; then minus ``cannot``."""
+        n = self.n_states
+        allowed = np.ones((n, len(self.actions)), dtype=bool)
+        can, cannot = self.relations.get("can", {}), self.relations.get("cannot", {})
+        if can:
+            allowed[:] = False
+            for (name, *_), states in can.items():
+                if str(name) in self.actions.names:
+                    allowed[:, self.actions.index(str(name))] |= states
+        for (name, *_), states in cannot.items():
+            if str(name) in self.actions.names:
+                allowed[:, self.actions.index(str(name))] &= ~states
+        return allowed.reshape(*self.shape, len(self.actions))
+
+    def state_index(self, state: Any) -> int:
+        """The flat index of a state given by readings (sign names or paper
+        labels; a tuple, or a string like ``"@,F,0,0,0"``), or an index."""
+        if isinstance(state, (int, np.integer)):
+            if not 0 <= int(state) < self.n_states:
+                raise ConfigurationError(f"state index {state} is outside 0..{self.n_states - 1}")
+            return int(state)
+        values = [v.strip() for v in state.split(",")] if isinstance(state, str) else [str(v) for v in state]
+        if len(values) != len(self.axes):
+            raise ConfigurationError(
+                f"a state of {self.agent} has {len(self.axes)} readings "
+                f"({', '.join(a.sensor for a in self.axes)}), not {len(values)}")
+        index = 0
+        for axis, value in zip(self.axes, values, strict=True):
+            if value in axis.alphabet:
+                reading = axis.alphabet.index(value)
+            elif value in axis.labels:
+                reading = axis.labels.index(value)
+            else:
+                raise ConfigurationError(f"sensor {axis.sensor} of {self.agent} cannot read '{value}'", None,
+                                         f"it reads: {', '.join(axis.labels)}")
+            index = index * axis.size + reading
+        return index
+
+    def labels(self, index: int) -> str:
+        """A state in paper labels, such as ``@,#,#,#,#``."""
+        readings = np.unravel_index(index, self.shape) if self.axes else ()
+        return ",".join(axis.labels[int(i)] for axis, i in zip(self.axes, readings, strict=True))
+
+    def holds(self, atom: str | Atom) -> np.ndarray:
+        """In which states ``atom`` holds (an atom with variables: any instance),
+        a boolean array of the table's state shape."""
+        from semiotics.logic.inference import parse_atom
+
+        parsed = parse_atom(atom) if isinstance(atom, str) else atom
+        found = np.zeros(self.n_states, dtype=bool)
+        for key, states in self.relations.get(parsed.predicate, {}).items():
+            if _match(parsed.args, key, {}) is not None:
+                found |= states
+        return found.reshape(self.shape)
+
+    def atoms(self, state: Any) -> list[Fact]:
+        """Every atom the meaning derives in one state, sorted."""
+        index = self.state_index(state)
+        found = [Fact(p, key) for p, rel in self.relations.items() for key, states in rel.items() if states[index]]
+        return sorted(found, key=str)
+
+    def state_facts(self, state: Any) -> tuple[Fact, ...]:
+        """The ``observes`` (or ``at``) facts the framework provides in one state."""
+        index = self.state_index(state)
+        readings = np.unravel_index(index, self.shape) if self.axes else ()
+        if self.axes and self.axes[0].sensor == "x":
+            return (Fact("at", (int(readings[0]), int(readings[1]))),)
+        return tuple(Fact("observes", (axis.sensor, axis.alphabet[int(i)]))
+                     for axis, i in zip(self.axes, readings, strict=True))
+
+    def explain(self, state: Any, atom: str | Atom) -> Proof:
+        """The proof of ``atom`` in one state, citing the rules' positions (one
+        engine run over that state's facts)."""
+        from semiotics.logic.inference import evaluate
+
+        single = evaluate(self.interpretation.require_model(), clauses=self.rules, facts=self.state_facts(state))
+        return single.explain(atom)
+
+    def permitted(self) -> np.ndarray:
+        """The number of permitted actions in each state, shape of the state axes."""
+        return self.mask.sum(axis=-1)
+
+
+def _match(args: tuple[Any, ...], key: Key, binding: dict[str, Any]) -> dict[str, Any] | None:
+    out = dict(binding)
+    for term, value in zip(args, key, strict=True):
+        if isinstance(term, Const):
+            if term.value != value:
+                return None
+        elif isinstance(term, Var):
+            if term.name in out:
+                if out[term.name] != value:
+                    return None
+            else:
+                out[term.name] = value
+    return out
+
+
+def _state_relations(interpretation: Interpretation, sign: Sign, axes: tuple[Axis, ...]) -> dict[str, Relation]:
+    shape = tuple(a.size for a in axes)
+    n = math.prod(shape)
+    index = np.arange(n)
+    if sign.coordinates:
+        xs, ys = axes
+        at: Relation = {(int(x), int(y)): index == i * ys.size + j
+              for i, x in enumerate(xs.alphabet) for j, y in enumerate(ys.alphabet)}
+        return {"at": at, "observes": {}}
+    observes: Relation = {}
+    stride = n
+    for axis in axes:
+        stride //= axis.size
+        readings = (index // stride) % axis.size
+        for j, value in enumerate(axis.alphabet):
+            observes[(axis.sensor, value)] = readings == j
+    return {"observes": observes, "at": {}}
+
+
+def _solve(body: tuple[Any, ...], interpretation: Interpretation, relations: dict[str, Relation],
+           binding: dict[str, Any], states: np.ndarray) -> Iterator[tuple[dict[str, Any], np.ndarray]]:
+    """Every binding of the body, with the states in which it holds."""
+    if not body:
+        yield binding, states
+        return
+    chosen = _next_literal(body, binding, relations)
+    literal, rest = body[chosen], body[:chosen] + body[chosen + 1:]
+    atom = literal.atom if isinstance(literal, Negation) else literal
+    if isinstance(atom, Atom) and atom.predicate in relations:
+        if isinstance(literal, Negation):
+            excluded = np.zeros_like(states)
+            for key, found in relations[atom.predicate].items():
+                if _match(atom.args, key, binding) is not None:
+                    excluded |= found
+            remaining = states & ~excluded
+            if remaining.any():
+                yield from _solve(rest, interpretation, relations, binding, remaining)
+            return
+        for key, found in list(relations[atom.predicate].items()):
+            extended = _match(atom.args, key, binding)
+            if extended is None:
+                continue
+            both = states & found
+            if both.any():
+                yield from _solve(rest, interpretation, relations, extended, both)
+        return
+    for extended in interpretation.extend(literal, binding):
+        yield from _solve(rest, interpretation, relations, extended, states)
+
+
+def _next_literal(body: tuple[Any, ...], binding: dict[str, Any], relations: dict[str, Relation]) -> int:
+    """The first literal that can be evaluated now: a positive atom, or a
+    negation or comparison whose variables are all bound."""
+    for i, literal in enumerate(body):
+        if isinstance(literal, Atom):
+            return i
+        names = literal.atom.variables() if isinstance(literal, Negation) else [
+            t.name for t in (getattr(literal, "left", None), getattr(literal, "right", None)) if isinstance(t, Var)]
+        if all(name in binding for name in names):
+            return i
+    return 0  # unsafe rules are refused before evaluation; keep the order
+
+
+def _check_predicates(rules: tuple[Clause, ...], interpretation: Interpretation, agent: str) -> set[str]:
+    heads = {r.head.predicate for r in rules}
+    model = interpretation.require_model()
+    static = {f.predicate for f in model.facts} | {c.head.predicate for c in model.clauses}
+    from semiotics.logic.inference import prelude
+
+    static |= {c.head.predicate for c in prelude()}
+    for rule in rules:
+        name = rule.head.predicate
+        if name in STATE_PREDICATES:
+            raise LogicError(f"a meaning rule cannot derive '{name}': the framework provides it in each state",
+                             rule.head.position or rule.position)
+        if name in static:
+            raise LogicError(f"'{name}' is derived by a meaning rule of '{agent}' and also defined outside "
+                             "meanings; give the per-state relation its own name", rule.head.position or rule.position)
+    return heads
+
+
+def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec | None = None) -> Meaning:
+    """Evaluate ``agent``'s meaning in all its states at once.
+
+    ``world`` gives a problem-space agent its cells (default: the file's first world).
+
+    Raises
+    ------
+    LogicError
+        For unsafe rules, negation through recursion, a rule that reads a
+        sensor the agent lacks, or a meaning predicate also defined outside meanings.
+
+    Examples
+    --------
+    >>> from semiotics import load
+    >>> from semiotics.logic import evaluate
+    >>> text = open("examples/paper.sign").read()
+    >>> m = agent_meaning(evaluate(load(text)), "typeA")
+    >>> m.holds("avoid(up)").sum(), m.n_states
+    (np.int64(2187), 6561)
+    >>> bool(m.mask.all())   # avoid/1 has no role: every action stays permitted
+    True
+    """
+    from semiotics.logic.datalog import compile_program
+
+    model = interpretation.require_model()
+    sign = model.agent(agent)
+    actions = agent_actions(interpretation, agent)
+    if sign.coordinates:
+        world = world or (model.worlds[0] if model.worlds else None)
+        if world is None:
+            raise ConfigurationError(f"the meaning of problem-space agent '{agent}' needs a world block for its cells")
+        axes = (Axis("x", tuple(str(x) for x in range(world.width)), tuple(str(x) for x in range(world.width))),
+                Axis("y", tuple(str(y) for y in range(world.height)), tuple(str(y) for y in range(world.height))))
+    else:
+        axes = tuple(alphabet(interpretation, s) for s in sign.sensors)
+    rules = meaning_rules(interpretation, agent)
+    heads = _check_predicates(rules, interpretation, agent)
+    program = compile_program(rules)  # safety and stratification, positioned
+    relations = _state_relations(interpretation, sign, axes)
+    for name in heads:
+        relations[name] = {}
+    n = math.prod(a.size for a in axes)
+    everywhere = np.ones(n, dtype=bool)
+    for stratum in program.strata:
+        members = [program.clauses[i] for i in stratum.rules]
+        changed = True
+        while changed:
+            changed = False
+            for rule in members:
+                target = relations[rule.head.predicate]
+                for binding, states in _solve(rule.body, interpretation, relations, {}, everywhere):
+                    key = tuple(binding[a.name] if isinstance(a, Var) else a.value for a in rule.head.args)
+                    old = target.get(key)
+                    if old is None:
+                        target[key] = states.copy()
+                        changed = True
+                    elif (states & ~old).any():
+                        old |= states
+                        changed = True
+    derived = {name: relations[name] for name in sorted(heads)}
+    return Meaning(agent, axes, actions, derived, rules, interpretation)
+
+
+def check_permits(meaning: Meaning) -> None:
+    """Raise :class:`LogicError` when the meaning permits no action in some state
+    (positioned at the agent's meaning, naming one such state)."""
+    counts = meaning.permitted().reshape(-1)
+    empty = np.flatnonzero(counts == 0)
+    if empty.size:
+        first = meaning.rules[0] if meaning.rules else None
+        raise LogicError(
+            f"the meaning of '{meaning.agent}' permits no action in {empty.size} of its {meaning.n_states} states, "
+            f"e.g. {meaning.labels(int(empty[0]))}",
+            first.position if first is not None else None,
+            "every state needs at least one permitted action: relax the can/cannot rules")
+
+
+def brute_force_states(meaning: Meaning, limit: int = 4096) -> Iterator[int]:
+    """The states a per-state check visits (all of them, or ``limit`` spread evenly)."""
+    n = meaning.n_states
+    step = max(1, n // limit)
+    yield from itertools.islice(range(0, n, step), limit)
