@@ -148,9 +148,10 @@ class _Plan:
         self.world = world
         # One interpretation of the model serves every observer, the mapping and the symmetries.
         interpretation = evaluate(model)
-        self.source_obs = build_observer(interpretation, spec.source.agent, world)
-        self.target_obs = build_observer(interpretation, spec.target.agent, world)
-        self.compare_obs = [build_observer(interpretation, arm.agent, world) for arm in spec.compare]
+        meaning = spec.meaning == "on"  # 'meaning off': the ablation, every action everywhere
+        self.source_obs = build_observer(interpretation, spec.source.agent, world, meaning=meaning)
+        self.target_obs = build_observer(interpretation, spec.target.agent, world, meaning=meaning)
+        self.compare_obs = [build_observer(interpretation, arm.agent, world, meaning=meaning) for arm in spec.compare]
         self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, mapping=spec.mapping,
                                      unmatched=spec.unmatched, actions=spec.actions)
         self.images = [(i.axes, i.actions) for i in symmetry_images(interpretation, spec.source.agent, spec.symmetry)]
@@ -207,7 +208,8 @@ class _Plan:
             q_i, c_i = source_q[i], source_counts[i]
             if self.images:  # pool the experience with its symmetric images
                 q_i, c_i = symmetrize(q_i, c_i, self.images)
-            starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting))
+            starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting,
+                                   source_mask=self.source_obs.allowed, target_mask=self.target_obs.allowed))
         start = np.stack(starts)
         target = self._train(self.target_obs, spec.target.learner, n, seeds, start)
         baseline = self._train(self.target_obs, spec.target.learner, n, seeds)
@@ -437,8 +439,8 @@ def title_of(result: ExperimentResult) -> str:
     sources = f"aggregate {s.aggregate}" if s.sources == "aggregate" else s.sources
     extra = "".join(f", {k} {v}" for k, v in (("mapping", s.mapping), ("unmatched", s.unmatched),
                                               ("symmetry", s.symmetry), ("actions", s.actions),
-                                              ("counting", s.counting))
+                                              ("counting", s.counting), ("meaning", s.meaning))
                     if v != {"mapping": "by_name", "unmatched": "error", "symmetry": "none", "actions": "by_name",
-                             "counting": "visited"}[k])
+                             "counting": "visited", "meaning": "on"}[k])
     return (f"{s.name}: {s.source.agent} with {s.source.learner} -> {s.target.agent} with {s.target.learner}, "
             f"transfer {s.transfer}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")

@@ -65,7 +65,8 @@ def _contract(source: np.ndarray, mapping: Mapping) -> np.ndarray:
 
 
 def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = "average",
-             initial: np.ndarray | None = None, counting: str = "visited") -> np.ndarray:
+             initial: np.ndarray | None = None, counting: str = "visited", *,
+             source_mask: np.ndarray | None = None, target_mask: np.ndarray | None = None) -> np.ndarray:
     """The target's initial table from a source table and its visit counts.
 
     Parameters
@@ -82,6 +83,10 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
     counting
         Which source entries Eq. 5 averages: ``visited`` (visit count > 0, the
         default) or ``nonzero`` (Q value != 0, the paper's words read literally).
+    source_mask, target_mask
+        The actions each agent's meaning permits, (n_states, n_actions) or the
+        table's shape (``Observer.allowed``): forbidden source entries are never
+        used, forbidden target entries keep their initial values.
 
     Examples
     --------
@@ -111,10 +116,14 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
         weight = mask.astype(np.float64)
     else:
         weight = np.asarray(counts, dtype=np.float64)
+    if source_mask is not None:
+        weight = weight * np.asarray(source_mask, dtype=bool).reshape(expected)
     summed = _contract(np.asarray(q, dtype=np.float64) * weight, mapping)
     total = _contract(weight, mapping)
     out = base.copy()
     seen = total > 0
+    if target_mask is not None:
+        seen = seen & np.asarray(target_mask, dtype=bool).reshape(target_shape)
     out[seen] = summed[seen] / total[seen]
     return out
 

@@ -8,9 +8,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from semiotics.cli.output import Command, out, table
 from semiotics.errors import ConfigurationError
 from semiotics.grammar.syntax import Atom, Const, Text, Var, format_value
+from semiotics.model.specs import Fact
 
 __all__ = ["COMMANDS"]
 
@@ -175,8 +178,65 @@ def _mapping(args: argparse.Namespace) -> int:
                         out(interpretation.explain(f"reading_corresponds({reading}, {other})").render() + "\n")
     return 0
 
+
+# ---- meaning ---------------------------------------------------------------------
+
+def _meaning_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--agent", required=True, metavar="AGENT")
+    p.add_argument("--state", metavar="STATE", help='one state, in paper labels or sign names, e.g. "@,F,0,0,0"')
+    p.add_argument("--explain", action="store_true", help="with --state: the proof of each derived atom")
+    p.add_argument("--world", metavar="NAME", help="the world of a problem-space agent (default: the file's first)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _meaning(args: argparse.Namespace) -> int:
+    from semiotics.logic.inference import evaluate
+    from semiotics.model import load
+    from semiotics.network.meaning import agent_meaning
+
+    if args.explain and args.state is None:
+        raise ConfigurationError("--explain needs --state (proofs are per state)")
+    model = load(Path(args.file))
+    world = model.world(args.world) if args.world else None
+    meaning = agent_meaning(evaluate(model), args.agent, world)
+    mask = meaning.mask.reshape(meaning.n_states, len(meaning.actions))
+    if args.state is not None:
+        index = meaning.state_index(args.state)
+        atoms = meaning.atoms(index)
+        permitted = [a for a, ok in zip(meaning.actions.names, mask[index], strict=True) if ok]
+        if args.json:
+            out(json.dumps({"agent": args.agent, "state": meaning.labels(index), "atoms": [str(a) for a in atoms],
+                            "permitted": permitted}) + "\n")
+            return 0
+        out(f"{args.agent} in state {meaning.labels(index)}: permitted {', '.join(permitted)}\n")
+        for atom in atoms:
+            out(f"  {atom}\n")
+            if args.explain:
+                proof = meaning.explain(index, str(atom)).render()
+                out("".join(f"    {line}\n" for line in proof.splitlines()))
+        if not atoms:
+            out("  (the meaning derives nothing in this state)\n")
+        return 0
+    counts = mask.sum(axis=1)
+    fewest: list[int] = [int(i) for i in np.flatnonzero(counts == counts.min())[:5]] if meaning.n_states else []
+    rows = [(str(Fact(p, key)), int(states.sum())) for p, rel in meaning.relations.items()
+            for key, states in sorted(rel.items(), key=lambda kv: str(kv[0]))]
+    if args.json:
+        out(json.dumps({"agent": args.agent, "states": meaning.n_states, "atoms": dict(rows),
+                        "fewest_permitted": int(counts.min()) if meaning.n_states else None,
+                        "fewest_states": [meaning.labels(int(i)) for i in fewest]}) + "\n")
+        return 0
+    out(f"meaning of {args.agent}: {len(meaning.rules)} rules over {meaning.n_states} states\n")
+    out(table(rows, ("atom", "states")) if rows else "the meaning derives nothing\n")
+    if meaning.n_states:
+        out(f"fewest permitted actions: {int(counts.min())} of {len(meaning.actions)}, in "
+            + ", ".join(meaning.labels(int(i)) for i in fewest) + "\n")
+    return 0
+
 COMMANDS = (
     Command("query", "answer queries over the semantic network, with proofs (--explain) or failures (--whynot)", _query_args, _query),
     Command("generates", "list the source states a target state generates (s_b ⊆ s_a)", _generates_args, _generates),
     Command("mapping", "print the axis-by-axis mapping between two agents, and the proofs that derived it", _map_args, _mapping),
+    Command("meaning", "evaluate an agent's meaning: the atoms it derives in one state (with proofs), or in how many states each holds", _meaning_args, _meaning),
 )

@@ -28,7 +28,8 @@ def _check(args: argparse.Namespace) -> int:
     for file in args.files:
         try:
             model = load(Path(file))
-            evaluate(model, provenance=False)  # safety, stratification, arities
+            interpretation = evaluate(model, provenance=False)  # safety, stratification, arities
+            meanings = _meanings(interpretation)
         except SemioticsError as err:
             sys.stderr.write(err.render() + "\n")
             status = 1
@@ -38,9 +39,34 @@ def _check(args: argparse.Namespace) -> int:
             sys.stderr.write(warning(f"predicate '{name}' is used in a rule but nothing defines it", position, hint))
         counts = ", ".join(f"{n} {k}" for k, n in model.summary().items())
         out(f"{file}: ok: {counts}\n")
+        for line in meanings:
+            out(line)
     return status
 
 
+def _meanings(interpretation: Any) -> list[str]:
+    """Evaluate every agent's meaning (errors raise); one summary line each, warnings written."""
+    from semiotics.network.meaning import agent_meaning, check_permits, meaning_rules, undefined_in_meaning
+
+    model = interpretation.require_model()
+    lines = []
+    for sign in model.signs_of_kind("agent"):
+        if not meaning_rules(interpretation, sign.name):
+            continue
+        if sign.coordinates and not model.worlds:
+            lines.append(f"  meaning of {sign.name}: not evaluated (a problem-space agent needs a world block)\n")
+            continue
+        for name, position in undefined_in_meaning(interpretation, sign.name):
+            sys.stderr.write(warning(f"predicate '{name}' is used in a meaning rule but nothing defines it",
+                                     position, None))
+        meaning = agent_meaning(interpretation, sign.name)
+        check_permits(meaning)
+        permitted = meaning.permitted().reshape(-1)
+        fewest = int(permitted.min())
+        derived = ", ".join(f"{p} ({len(rel)} atoms)" for p, rel in meaning.relations.items()) or "nothing"
+        lines.append(f"  meaning of {sign.name}: {meaning.n_states} states; derives {derived}; fewest permitted "
+                     f"actions {fewest} of {len(meaning.actions)} (e.g. {meaning.labels(int(permitted.argmin()))})\n")
+    return lines
 
 
 # ---- graph ---------------------------------------------------------------------

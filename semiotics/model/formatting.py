@@ -82,6 +82,7 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
         f"symmetry {exp.symmetry}",
         f"actions {exp.actions}",
         f"counting {exp.counting}",
+        f"meaning {exp.meaning}",
     ]
     return lines
 

@@ -268,6 +268,7 @@ EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "symmetry": lambda s: {"symmetry": _choice(s, ("none", "rotations", "reflections", "dihedral"))},
     "actions": lambda s: {"actions": _choice(s, ("by_name", "by_move"))},
     "counting": lambda s: {"counting": _choice(s, ("visited", "nonzero"))},
+    "meaning": lambda s: {"meaning": _choice(s, ("on", "off"))},
 }
 
 _REPEATABLE = {"compare"}

@@ -198,4 +198,5 @@ class ExperimentSpec:
     symmetry: str = "none"
     actions: str = "by_name"
     counting: str = "visited"
+    meaning: str = "on"
     position: Position | None = field(default=None, compare=False, repr=False)

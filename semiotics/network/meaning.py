@@ -39,7 +39,7 @@ from semiotics.network.mapping import Axis, alphabet
 if TYPE_CHECKING:
     from semiotics.logic.inference import Interpretation, Proof
 
-__all__ = ["Meaning", "agent_meaning", "meaning_rules", "check_permits", "STATE_PREDICATES"]
+__all__ = ["Meaning", "agent_meaning", "meaning_rules", "check_permits", "undefined_in_meaning", "STATE_PREDICATES"]
 
 #: Predicates the framework provides in each state: name -> arity.
 STATE_PREDICATES = {"observes": 2, "at": 2}
@@ -291,21 +291,54 @@ def _next_literal(body: tuple[Any, ...], binding: dict[str, Any], relations: dic
 
 
 def _check_predicates(rules: tuple[Clause, ...], interpretation: Interpretation, agent: str) -> set[str]:
+    """The meaning's own predicates; errors for a head the framework or the file
+    already defines, and for an arity that differs from the predicate's elsewhere."""
+    from semiotics.logic.inference import prelude
+
     heads = {r.head.predicate for r in rules}
     model = interpretation.require_model()
     static = {f.predicate for f in model.facts} | {c.head.predicate for c in model.clauses}
-    from semiotics.logic.inference import prelude
-
     static |= {c.head.predicate for c in prelude()}
+    arities: dict[str, tuple[int, Any]] = {name: (n, None) for name, n in STATE_PREDICATES.items()}
+    arities.update({name: (n, None) for name, n in interpretation.arities.items() if name not in STATE_PREDICATES})
+    errors: list[SemioticsError] = []
     for rule in rules:
         name = rule.head.predicate
+        where = rule.head.position or rule.position
         if name in STATE_PREDICATES:
-            raise LogicError(f"a meaning rule cannot derive '{name}': the framework provides it in each state",
-                             rule.head.position or rule.position)
-        if name in static:
-            raise LogicError(f"'{name}' is derived by a meaning rule of '{agent}' and also defined outside "
-                             "meanings; give the per-state relation its own name", rule.head.position or rule.position)
+            errors.append(LogicError(f"a meaning rule cannot derive '{name}': the framework provides it in each state",
+                                     where))
+        elif name in static:
+            errors.append(LogicError(f"'{name}' is derived by a meaning rule of '{agent}' and also defined outside "
+                                     "meanings; give the per-state relation its own name", where))
+        atoms = [rule.head] + [(lit.atom if isinstance(lit, Negation) else lit) for lit in rule.body]
+        for atom in atoms:
+            if not isinstance(atom, Atom):
+                continue
+            known = arities.setdefault(atom.predicate, (atom.arity, atom.position))
+            if known[0] != atom.arity:
+                errors.append(LogicError(
+                    f"'{atom.predicate}' is used with {atom.arity} arguments here and {known[0]} elsewhere",
+                    atom.position or rule.position,
+                    f"first used with {known[0]} at {known[1]}" if known[1] is not None else None))
+    if errors:
+        from semiotics.errors import ErrorGroup
+
+        raise errors[0] if len(errors) == 1 else ErrorGroup(errors)
     return heads
+
+
+def undefined_in_meaning(interpretation: Interpretation, agent: str) -> list[tuple[str, Any]]:
+    """Predicates a meaning rule body uses that nothing defines: (name, position)."""
+    rules = meaning_rules(interpretation, agent)
+    defined = set(interpretation.arities) | set(STATE_PREDICATES) | {r.head.predicate for r in rules}
+    found: list[tuple[str, Any]] = []
+    for rule in rules:
+        for literal in rule.body:
+            atom = literal.atom if isinstance(literal, Negation) else literal
+            if isinstance(atom, Atom) and atom.predicate not in defined and atom.predicate not in {f for f, _ in found}:
+                found.append((atom.predicate, atom.position or rule.position))
+    return found
 
 
 def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec | None = None) -> Meaning:
@@ -335,6 +368,7 @@ def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec |
     model = interpretation.require_model()
     sign = model.agent(agent)
     actions = agent_actions(interpretation, agent)
+    axes: tuple[Axis, ...]
     if sign.coordinates:
         world = world or (model.worlds[0] if model.worlds else None)
         if world is None:
