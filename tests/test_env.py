@@ -1,0 +1,171 @@
+"""The Gymnasium environment: spaces from the signs, the checker, seeding, truncation, rendering, errors."""
+
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+from semiotics.worlds.env import ENV_ID, ForagingEnv, observer_actions  # noqa: E402
+from semiotics.worlds.render import render_text, rgb_array  # noqa: E402
+
+from semiotics.errors import ConfigurationError, SemioticsError, SignReferenceError  # noqa: E402
+from tests.conftest import PAPER, ROOT  # noqa: E402
+
+AGENTS = ["typeA", "typeB", "xy"]
+
+
+def make(agent="typeB", **kwargs):
+    return gymnasium.make(ENV_ID, model=PAPER, agent=agent, **kwargs)
+
+
+@pytest.mark.parametrize("agent, nvec", [("typeA", [1] + [3] * 8), ("typeB", [1, 3, 3, 3, 3]), ("xy", [15, 15])])
+def test_spaces_come_from_the_signs(agent, nvec):
+    env = make(agent)
+    assert env.observation_space.nvec.tolist() == nvec
+    assert env.action_space.n == len(observer_actions(env.unwrapped.observer)) == 5
+
+
+@pytest.mark.parametrize("agent", AGENTS)
+def test_check_env_passes_on_the_env_made_by_gymnasium(agent):
+    env = make(agent)
+    assert env.unwrapped.spec is not None and env.unwrapped.spec.nondeterministic is False
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a checker warning fails the test too
+        check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_model_may_be_a_model_a_path_or_text(paper_model):
+    text = PAPER.read_text(encoding="utf-8")
+    runs = []
+    for model in (paper_model, PAPER, str(PAPER), text):
+        env = ForagingEnv(model, agent="typeA")
+        obs, info = env.reset(seed=3)
+        runs.append((obs.tolist(), info["state"], [env.step(1)[0].tolist() for _ in range(20)]))
+    assert all(r == runs[0] for r in runs)
+
+
+def _trajectory(env, seed, steps=300):
+    obs, info = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    out = [(obs.tolist(), info["state"])]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        out.append((obs.tolist(), reward, terminated, truncated, info["state"]))
+    return out
+
+
+def test_a_seed_gives_the_same_trajectory_and_another_seed_another():
+    assert _trajectory(make(), 5) == _trajectory(make(), 5)
+    assert _trajectory(make(), 5) != _trajectory(make(), 6)
+
+
+def test_successive_resets_give_fresh_worlds_from_np_random():
+    env = make()
+    env.reset(seed=2)
+    first = env.unwrapped.world.grid.copy()
+    env.reset()
+    assert not np.array_equal(first, env.unwrapped.world.grid)
+    other = make()
+    other.reset(seed=2)
+    other.reset()
+    assert np.array_equal(env.unwrapped.world.grid, other.unwrapped.world.grid)
+
+
+@pytest.mark.parametrize("agent", AGENTS)
+def test_observation_is_the_table_index_of_the_state(agent):
+    env = make(agent)
+    observer = env.unwrapped.observer
+    obs, info = env.reset(seed=1)
+    food = 0
+    for t in range(400):
+        assert env.observation_space.contains(obs)
+        assert int(np.ravel_multi_index(tuple(obs), observer.shape)) == info["state"]
+        world = env.unwrapped.world
+        expected = observer.index(world.grid, world.agent)
+        assert info["state"] in (expected, expected + observer.arrival_bonus)
+        assert "action_mask" not in info  # no sign of the paper has a meaning for the world yet
+        obs, reward, _, _, info = env.step(t % 5)
+        food += reward
+    assert food > 0
+
+
+def test_the_task_continues_until_truncation():
+    env = make(max_episode_steps=7)  # gymnasium's TimeLimit
+    own = ForagingEnv(PAPER, max_episode_steps=7)  # the env's own limit
+    for e in (env, own):
+        e.reset(seed=0)
+        flags = [e.step(4)[2:4] for _ in range(7)]
+        assert flags == [(False, False)] * 6 + [(False, True)]
+    own.reset()
+    assert own.step(4)[3] is False
+
+
+def test_renders_are_the_pictures_of_semiotics_render():
+    env = make(render_mode="ansi")
+    env.reset(seed=4)
+    world = env.unwrapped.world
+    text = env.render()
+    assert text == render_text(world.grid, world.agent, env.unwrapped.observer.layout) + "\n"
+    assert text.count("@") == 1 and text.count("F") == 100
+    rgb = make(render_mode="rgb_array")
+    rgb.reset(seed=4)
+    frame = rgb.render()
+    assert frame.dtype == np.uint8 and frame.shape == (17 * 16, 17 * 16, 3)
+    assert np.array_equal(frame, rgb_array(world.grid, world.agent, env.unwrapped.observer.layout))
+
+
+def test_step_before_reset_is_refused():
+    env = ForagingEnv(PAPER)
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(0)
+
+
+@pytest.mark.parametrize("kwargs, error, words", [
+    ({"agent": "typeC"}, SignReferenceError, "unknown sign 'typeC'"),
+    ({"agent": "S1"}, SignReferenceError, "not an agent"),
+    ({"world": "moon"}, SignReferenceError, "unknown world 'moon'"),
+    ({"max_episode_steps": 0}, ConfigurationError, "max_episode_steps must be a positive integer"),
+    ({"max_episode_steps": 2.5}, ConfigurationError, "max_episode_steps must be a positive integer"),
+    ({"render_mode": "human"}, ConfigurationError, "render_mode must be one of ansi, rgb_array"),
+])
+def test_bad_arguments_are_refused_with_the_project_errors(kwargs, error, words):
+    with pytest.raises(error, match=words):
+        ForagingEnv(PAPER, **kwargs)
+
+
+def test_bad_model_and_bad_text_are_refused():
+    with pytest.raises(ConfigurationError, match="model must be a Model, a path or source text"):
+        ForagingEnv(42)
+    with pytest.raises(SemioticsError, match="no such file"):
+        ForagingEnv("missing.sign")
+    with pytest.raises(SemioticsError) as err:
+        ForagingEnv("sign S1 { percept cell(0, 0) ")
+    assert "<string>:1:" in str(err.value)
+
+
+def test_bad_actions_and_stream_seeds_are_refused():
+    env = ForagingEnv(PAPER)
+    env.reset(seed=0)
+    for action in (5, -1, 1.5):
+        with pytest.raises(ValueError, match="action must be an integer"):
+            env.step(action)
+    with pytest.raises(ConfigurationError, match="stream_seed"):
+        env.reset(options={"stream_seed": -1})
+
+
+def test_import_semiotics_does_not_need_gymnasium():
+    code = ("import sys; import semiotics, semiotics.worlds.foraging, semiotics.learning.train, semiotics.cli.main; "
+            "assert 'gymnasium' not in sys.modules, 'gymnasium imported'")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_gymnasium_make_finds_the_env_from_its_module_name():
+    code = ("import gymnasium; env = gymnasium.make('semiotics.worlds.env:semiotics/Foraging-v0', "
+            "model='examples/paper.sign', agent='xy'); print(env.reset(seed=0)[0].shape)")
+    done = subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, capture_output=True, text=True)
+    assert done.stdout.strip() == "(2,)"

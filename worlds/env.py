@@ -1,0 +1,274 @@
+"""The foraging world as a Gymnasium environment (optional extra ``envs``).
+
+``ForagingEnv`` wraps the plain-Python reference world
+(:class:`~semiotics.worlds.foraging.ForagingWorld`) and one agent's
+:class:`~semiotics.worlds.observe.Observer`, so its spaces come from the
+agent's signs: one ``MultiDiscrete`` entry per sensor (its alphabet size, or
+``(W, H)`` for a problem-space agent) and one discrete action per action the
+agent has. The task is continuing: an episode ends only by truncation after
+``max_episode_steps`` steps, and the next ``reset`` generates a fresh world.
+
+Importing this module registers ``semiotics/Foraging-v0`` (and its vector form,
+:mod:`semiotics.worlds.vector_env`) with Gymnasium. Gymnasium 1.x no longer
+reads plugin entry points, so import the module (or pass it to
+``gymnasium.register_envs``) before ``gymnasium.make``, or name it in the id:
+``gymnasium.make("semiotics.worlds.env:semiotics/Foraging-v0", ...)``.
+
+Gymnasium is imported here and in :mod:`semiotics.worlds.vector_env` only;
+``import semiotics`` does not need it.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.grid import generate
+from semiotics.worlds.objects import MOVES
+from semiotics.worlds.observe import Observer, build_observer
+from semiotics.worlds.render import render_text, rgb_array
+from semiotics.worlds.rng import MASK, PyStream
+
+from semiotics.errors import ConfigurationError
+from semiotics.model.specs import WorldSpec
+
+if TYPE_CHECKING:
+    from semiotics.model import Model
+
+__all__ = [
+    "ForagingEnv",
+    "EnvSetup",
+    "prepare_env",
+    "observer_actions",
+    "action_mask",
+    "stream_seed",
+    "ENV_ID",
+    "RENDER_MODES",
+]
+
+ENV_ID = "semiotics/Foraging-v0"
+RENDER_MODES = ("ansi", "rgb_array")
+
+
+def observer_actions(observer: Observer) -> tuple[tuple[int, int], ...]:
+    """The agent's actions as (dx, dy) moves, in the order of its table's action axis.
+
+    The observer's own actions when it carries them (the agent's action
+    signs), else the paper's five moves shared by every agent. The action
+    space has one action per move.
+
+    Examples
+    --------
+    >>> from semiotics import load
+    >>> from semiotics.logic.inference import evaluate
+    >>> model = load("examples/paper.sign")
+    >>> observer_actions(build_observer(evaluate(model), "typeB", model.world("paper")))
+    ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))
+    """
+    actions = getattr(observer, "actions", None)
+    if actions is None:
+        return MOVES
+    return tuple(tuple(m) for m in getattr(actions, "moves", actions))  # type: ignore[misc]
+
+
+def action_mask(observer: Observer, state: int) -> np.ndarray | None:
+    """The actions the agent's meaning allows in ``state`` (int8, 1 = allowed).
+
+    The hook for the meaning of the agent's sign (rules saying when an action
+    can be performed). No sign carries such rules into the world yet, so this
+    returns None and ``info`` holds no ``action_mask``; when the meaning is
+    wired into the observer, this is the one place that reads it.
+    """
+    return None
+
+
+def stream_seed(np_random: np.random.Generator) -> int:
+    """A 64-bit initial state of the counter-based stream, drawn from ``np_random``."""
+    return int(np_random.integers(0, MASK, dtype=np.uint64, endpoint=True))
+
+
+@dataclass(frozen=True, eq=False)
+class EnvSetup:
+    """What an environment is built from: the world and the agent's observer."""
+
+    world: WorldSpec
+    agent: str
+    observer: Observer
+    n_actions: int
+
+
+def _load_model(model: Any) -> Model:
+    from semiotics.model import Model, load
+
+    if isinstance(model, Model):
+        return model
+    if isinstance(model, (str, os.PathLike)):
+        return load(model)
+    raise ConfigurationError(f"model must be a Model, a path or source text, not {type(model).__name__}")
+
+
+def prepare_env(model: Any, world: str, agent: str, max_episode_steps: int,
+                render_mode: str | None) -> EnvSetup:
+    """Validate an environment's arguments and build the agent's observer.
+
+    Raises
+    ------
+    SemioticsError
+        For a bad file or text, an unknown world or agent (the closest name
+        is suggested), a sensor that cannot read the world, a step limit that
+        is not a positive integer, or an unknown render mode.
+    """
+    from semiotics.logic.inference import evaluate
+
+    if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) \
+            or max_episode_steps <= 0:
+        raise ConfigurationError(f"max_episode_steps must be a positive integer, not {max_episode_steps!r}")
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ConfigurationError(f"render_mode must be one of {', '.join(RENDER_MODES)} or None, not {render_mode!r}")
+    loaded = _load_model(model)
+    world_spec = loaded.world(world)
+    loaded.agent(agent)
+    observer = build_observer(evaluate(loaded), agent, world_spec)
+    return EnvSetup(world_spec, agent, observer, len(observer_actions(observer)))
+
+
+def observation_space(observer: Observer) -> spaces.MultiDiscrete:
+    """One entry per table axis: each sensor's alphabet size (x, y for a problem-space agent)."""
+    return spaces.MultiDiscrete(np.array(observer.shape, dtype=np.int64), dtype=np.int64)
+
+
+class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
+    """One agent of a ``.sign`` model foraging in one of its worlds.
+
+    Parameters
+    ----------
+    model
+        A :class:`~semiotics.model.Model`, a path to a ``.sign`` file, or its text.
+    world, agent
+        Names of a world block and an agent sign of the model.
+    max_episode_steps
+        Steps before the episode is truncated (the task itself never ends).
+    render_mode
+        ``"ansi"`` (the world as text, as ``semiotics render`` prints it),
+        ``"rgb_array"`` (a frame as in ``semiotics render -o world.gif``) or None.
+
+    Notes
+    -----
+    The observation is the tuple of readings in percept order (reading
+    indexes into each sensor's alphabet); ``info["state"]`` is its index in the
+    agent's table (rows of ``q.reshape(n_states, n_actions)``). The reward is 1
+    on arriving on food, else 0. ``reset(seed=...)`` seeds ``np_random``,
+    which seeds the project's counter-based stream; that stream generates the
+    world and re-creates food. ``reset(options={"stream_seed": s})`` starts
+    the stream at ``s`` instead (the engine's runs start it from their seed).
+
+    Examples
+    --------
+    >>> env = ForagingEnv("examples/paper.sign", agent="typeB")
+    >>> env.observation_space, env.action_space
+    (MultiDiscrete([1 3 3 3 3]), Discrete(5))
+    >>> obs, info = env.reset(seed=1)
+    >>> obs.tolist(), info["state"]
+    ([0, 0, 0, 0, 1], 1)
+    >>> obs, reward, terminated, truncated, info = env.step(1)
+    >>> reward, terminated, truncated
+    (0.0, False, False)
+    """
+
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
+
+    def __init__(self, model: Any, world: str = "paper", agent: str = "typeB", max_episode_steps: int = 1000,
+                 render_mode: str | None = None) -> None:
+        self.setup = prepare_env(model, world, agent, max_episode_steps, render_mode)
+        self.observer = self.setup.observer
+        self.max_episode_steps = int(max_episode_steps)
+        self.render_mode = render_mode
+        self.observation_space = observation_space(self.observer)
+        self.action_space = spaces.Discrete(self.setup.n_actions)
+        self._strides = [int(s) for s in self.observer.strides]
+        self._sizes = [int(n) for n in self.observer.shape]
+        self._arrival = int(self.observer.arrival_bonus)
+        self.world: ForagingWorld | None = None
+        self.steps = 0
+        self.state = 0
+
+    @property
+    def stream(self) -> PyStream:
+        """The counter-based stream the world draws from (after ``reset``)."""
+        return self._world().stream
+
+    def _world(self) -> ForagingWorld:
+        if self.world is None:
+            raise gymnasium.error.ResetNeeded("call reset() before using the environment")
+        return self.world
+
+    def _observation(self, state: int) -> np.ndarray:
+        return np.array([(state // s) % n for s, n in zip(self._strides, self._sizes, strict=True)], dtype=np.int64)
+
+    def _info(self, state: int) -> dict[str, Any]:
+        info: dict[str, Any] = {"state": state}
+        mask = action_mask(self.observer, state)
+        if mask is not None:
+            info["action_mask"] = mask
+        return info
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Generate a fresh world; return the first observation and info."""
+        super().reset(seed=seed)
+        start = _stream_option(options)
+        stream = PyStream(stream_seed(self.np_random) if start is None else start)
+        layout = self.observer.layout
+        self.world = ForagingWorld(layout, stream, generate(layout, stream))
+        self.steps = 0
+        self.state = self.observer.index(self.world.grid, self.world.agent)
+        return self._observation(self.state), self._info(self.state)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply one action: observation, reward, terminated (always False), truncated, info."""
+        world = self._world()
+        a = int(action)
+        if not 0 <= a < self.setup.n_actions or a != action:
+            raise ValueError(f"action must be an integer in [0, {self.setup.n_actions}), not {action!r}")
+        reward = world.step(a)
+        self.steps += 1
+        self.state = self.observer.index(world.grid, world.agent) + reward * self._arrival
+        truncated = self.steps >= self.max_episode_steps
+        return self._observation(self.state), float(reward), False, truncated, self._info(self.state)
+
+    def render(self) -> Any:  # type: ignore[override]
+        """The world as text (``ansi``) or an RGB frame (``rgb_array``); None without a render mode."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='ansi' or 'rgb_array'")
+            return None
+        world = self._world()
+        if self.render_mode == "ansi":
+            return render_text(world.grid, world.agent, self.observer.layout) + "\n"
+        return rgb_array(world.grid, world.agent, self.observer.layout)
+
+
+def _stream_option(options: dict[str, Any] | None) -> int | None:
+    if not options or "stream_seed" not in options:
+        return None
+    value = options["stream_seed"]
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= int(value) <= MASK:
+        raise ConfigurationError(f"options['stream_seed'] must be an integer in [0, 2**64), not {value!r}")
+    return int(value)
+
+
+def _register() -> None:
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="semiotics.worlds.env:ForagingEnv",
+            vector_entry_point="semiotics.worlds.vector_env:ForagingVectorEnv",
+            nondeterministic=False,
+        )
+
+
+_register()

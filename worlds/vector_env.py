@@ -1,0 +1,226 @@
+"""N foraging worlds stepped together: the vector form of ``semiotics/Foraging-v0``.
+
+``gymnasium.make_vec("semiotics/Foraging-v0", num_envs=N,
+vectorization_mode="vector_entry_point", model=..., agent=...)`` builds a
+:class:`ForagingVectorEnv`. Its N worlds live in numpy arrays and one compiled
+kernel (numba) steps them all and computes their observations; only world
+generation (once per episode) runs in Python, with the same code as the single
+environment.
+
+Env ``i`` of a vector env reset with seed ``s`` follows exactly the trajectory
+of a :class:`~semiotics.worlds.env.ForagingEnv` reset with seed ``s + i``
+(Gymnasium's convention for vector seeds): the same ``np_random``, the same
+counter-based stream (the splitmix64 arithmetic of :mod:`semiotics.worlds.rng`),
+the same draws in the same order. Episodes end by truncation only; the next
+``step`` resets the env that ended (Gymnasium's next-step autoreset: that
+step's action is ignored and it returns the first observation of the new world
+with reward 0).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numba import njit
+from semiotics.worlds.env import RENDER_MODES, observation_space, observer_actions, prepare_env, stream_seed
+from semiotics.worlds.grid import generate
+from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
+from semiotics.worlds.render import render_text, rgb_array
+from semiotics.worlds.rng import GOLDEN, PyStream
+
+from semiotics.errors import ConfigurationError
+
+__all__ = ["ForagingVectorEnv", "step_batch"]
+
+# splitmix64, as in semiotics.worlds.rng (the tests check the draws agree bit for bit).
+_GOLDEN = np.uint64(GOLDEN)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_TO_UNIT = 1.0 / 9007199254740992.0
+
+
+@njit(cache=True, inline="always")
+def _uniform(states: np.ndarray, i: int) -> float:
+    s = states[i] + _GOLDEN
+    states[i] = s
+    z = (s ^ (s >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    z = z ^ (z >> _S31)
+    return float(z >> _S11) * _TO_UNIT
+
+
+@njit(cache=True)
+def step_batch(grids: np.ndarray, free: np.ndarray, n_free: np.ndarray, agents: np.ndarray, states: np.ndarray,
+               actions: np.ndarray, skip: np.ndarray, moves: np.ndarray, offsets: np.ndarray, lookup: np.ndarray,
+               strides: np.ndarray, sizes: np.ndarray, coordinates: bool, pw: int, margin: int, height: int,
+               arrival: int, obs: np.ndarray, rewards: np.ndarray, index: np.ndarray) -> None:
+    """Step every world ``i`` with ``skip[i]`` False by ``actions[i]``, in place.
+
+    Shapes: grids (N, G) int8; free (N, F) with n_free (N,); agents, states
+    (uint64), actions, skip (N,); obs (N, K); rewards, index (N,). The dynamics
+    are :class:`~semiotics.worlds.foraging.ForagingWorld`'s, the observation
+    :class:`~semiotics.worlds.observe.Observer`'s (plus ``arrival`` on a step
+    that arrives on food).
+    """
+    for i in range(grids.shape[0]):
+        if skip[i]:
+            continue
+        agent = agents[i]
+        target = agent + moves[actions[i]]
+        code = grids[i, target]
+        if code == BORDER or code == INTERIOR:
+            target = agent
+        agent = target
+        reward = 0
+        if grids[i, agent] == FOOD:
+            reward = 1
+            grids[i, agent] = EMPTY
+            while True:
+                cell = free[i, int(_uniform(states, i) * n_free[i])]
+                if grids[i, cell] == EMPTY and cell != agent:
+                    grids[i, cell] = FOOD
+                    break
+        agents[i] = agent
+        if coordinates:
+            s = (agent % pw - margin) * height + (agent // pw - margin)
+        else:
+            s = 0
+            for k in range(offsets.shape[0]):
+                s += lookup[k, grids[i, agent + offsets[k]]] * strides[k]
+        s += reward * arrival
+        index[i] = s
+        rewards[i] = reward
+        for k in range(sizes.shape[0]):
+            obs[i, k] = (s // strides[k]) % sizes[k]
+
+
+def _seeds(seed: int | list[int | None] | None, n: int) -> list[int | None]:
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        return [int(seed) + i for i in range(n)]
+    if isinstance(seed, (list, tuple)) and len(seed) == n:
+        return list(seed)
+    raise ConfigurationError(f"seed must be None, an integer or a list of {n} seeds, not {seed!r}")
+
+
+class ForagingVectorEnv(VectorEnv):
+    """``num_envs`` independent worlds of one agent, stepped by one compiled kernel.
+
+    Takes the keyword arguments of :class:`~semiotics.worlds.env.ForagingEnv`
+    and ``num_envs``. ``info["state"]`` holds each env's table index.
+
+    Examples
+    --------
+    >>> envs = ForagingVectorEnv(4, "examples/paper.sign", agent="typeB")
+    >>> envs.single_observation_space, envs.action_space
+    (MultiDiscrete([1 3 3 3 3]), MultiDiscrete([5 5 5 5]))
+    >>> obs, info = envs.reset(seed=1)
+    >>> obs.shape, info["state"].shape
+    ((4, 5), (4,))
+    >>> obs, rewards, terminated, truncated, info = envs.step(np.array([0, 1, 2, 3]))
+    >>> rewards.dtype, bool(terminated.any())
+    (dtype('float64'), False)
+    """
+
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int, model: Any, world: str = "paper", agent: str = "typeB",
+                 max_episode_steps: int = 1000, render_mode: str | None = None) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs <= 0:
+            raise ConfigurationError(f"num_envs must be a positive integer, not {num_envs!r}")
+        self.setup = prepare_env(model, world, agent, max_episode_steps, render_mode)
+        obs = self.observer = self.setup.observer
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = int(max_episode_steps)
+        self.render_mode = render_mode
+        self.single_observation_space = observation_space(obs)
+        self.single_action_space = spaces.Discrete(self.setup.n_actions)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        layout = obs.layout
+        n, cells = self.num_envs, layout.padded_width * layout.padded_height
+        self._grids = np.zeros((n, cells), dtype=np.int8)
+        self._free = np.zeros((n, layout.width * layout.height), dtype=np.int64)
+        self._n_free = np.zeros(n, dtype=np.int64)
+        self._agents = np.zeros(n, dtype=np.int64)
+        self._states = np.zeros(n, dtype=np.uint64)
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._needs_reset = np.zeros(n, dtype=bool)
+        self._index = np.zeros(n, dtype=np.int64)
+        self._rngs: list[np.random.Generator] | None = None
+        self._moves = np.array([dy * layout.padded_width + dx for dx, dy in observer_actions(obs)], dtype=np.int64)
+        self._strides = obs.strides.astype(np.int64)
+        self._sizes = np.array(obs.shape, dtype=np.int64)
+        self._fixed = (obs.offsets, obs.lookup, self._strides, self._sizes, bool(obs.coordinates),
+                       layout.padded_width, layout.margin, layout.height, int(obs.arrival_bonus))
+
+    def _generate(self, i: int, start: int | None = None) -> None:
+        assert self._rngs is not None
+        stream = PyStream(stream_seed(self._rngs[i]) if start is None else start)
+        world = generate(self.observer.layout, stream)
+        self._grids[i] = world.grid
+        self._free[i, : len(world.free)] = world.free
+        self._n_free[i] = len(world.free)
+        self._agents[i] = world.agent
+        self._states[i] = stream.state
+        self._steps[i] = 0
+        self._needs_reset[i] = False
+        self._index[i] = self.observer.index(self._grids[i], world.agent)
+
+    def _observations(self) -> np.ndarray:
+        return (self._index[:, None] // self._strides[None, :]) % self._sizes[None, :]
+
+    def _info(self) -> dict[str, Any]:
+        return {"state": self._index.copy(), "_state": np.ones(self.num_envs, dtype=bool)}
+
+    def reset(self, *, seed: int | list[int | None] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Generate a fresh world in every env (env ``i`` seeded with ``seed + i``)."""
+        seeds = _seeds(seed, self.num_envs)
+        if seed is not None or self._rngs is None:
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+            self._np_random = self._rngs[0]
+        starts = (options or {}).get("stream_seeds")
+        if starts is not None and len(starts) != self.num_envs:
+            raise ConfigurationError(f"options['stream_seeds'] must hold {self.num_envs} integers")
+        for i in range(self.num_envs):
+            self._generate(i, None if starts is None else int(starts[i]))
+        return self._observations(), self._info()
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every env; an env whose episode ended at the last step is reset instead."""
+        if self._rngs is None:
+            raise gymnasium.error.ResetNeeded("call reset() before step()")
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs,) or not np.issubdtype(a.dtype, np.integer) \
+                or (a.size and (a.min() < 0 or a.max() >= self.setup.n_actions)):
+            raise ValueError(f"actions must be {self.num_envs} integers in [0, {self.setup.n_actions}), not {actions!r}")
+        skip = self._needs_reset.copy()
+        for i in np.flatnonzero(skip):
+            self._generate(int(i))
+        obs = self._observations()
+        rewards = np.zeros(self.num_envs, dtype=np.int64)
+        step_batch(self._grids, self._free, self._n_free, self._agents, self._states, a.astype(np.int64, copy=False),
+                   skip, self._moves, *self._fixed, obs, rewards, self._index)
+        self._steps += ~skip
+        truncated = (self._steps >= self.max_episode_steps) & ~skip
+        self._needs_reset = truncated.copy()
+        return obs, rewards.astype(np.float64), np.zeros(self.num_envs, dtype=bool), truncated, self._info()
+
+    def render(self) -> tuple[Any, ...] | None:
+        """Each env's picture (text for ``ansi``, a frame for ``rgb_array``); None without a render mode."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='ansi' or 'rgb_array'")
+            return None
+        layout = self.observer.layout
+        if self.render_mode == "ansi":
+            return tuple(render_text(g, int(a), layout) + "\n" for g, a in zip(self._grids, self._agents, strict=True))
+        return tuple(rgb_array(g, int(a), layout) for g, a in zip(self._grids, self._agents, strict=True))
