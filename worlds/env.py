@@ -174,10 +174,12 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
     (MultiDiscrete([1 3 3 3 3]), Discrete(5))
     >>> obs, info = env.reset(seed=1)
     >>> obs.tolist(), info["state"]
-    ([0, 0, 0, 0, 1], 1)
-    >>> obs, reward, terminated, truncated, info = env.step(1)
+    ([0, 0, 0, 0, 2], 2)
+    >>> env.observer.readings(info["state"])  # food up, right and down
+    ('agent', 'food', 'food', 'food', 'empty')
+    >>> obs, reward, terminated, truncated, info = env.step(1)  # right
     >>> reward, terminated, truncated
-    (0.0, False, False)
+    (1.0, False, False)
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
@@ -190,9 +192,14 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
         self.render_mode = render_mode
         self.observation_space = observation_space(self.observer)
         self.action_space = spaces.Discrete(self.setup.n_actions)
-        self._strides = [int(s) for s in self.observer.strides]
-        self._sizes = [int(n) for n in self.observer.shape]
         self._arrival = int(self.observer.arrival_bonus)
+        # The observer's index as plain Python ints (a step reads a few cells;
+        # numpy scalars would cost more than the step itself): reading times stride.
+        obs = self.observer
+        self._cells = [(int(o), [int(obs.lookup[k, c]) * int(obs.strides[k]) for c in range(obs.lookup.shape[1])])
+                       for k, o in enumerate(obs.offsets)]
+        self._pw, self._margin, self._height = obs.layout.padded_width, obs.layout.margin, obs.layout.height
+        self._readings = _readings_table(obs)
         self.world: ForagingWorld | None = None
         self.steps = 0
         self.state = 0
@@ -207,8 +214,20 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
             raise gymnasium.error.ResetNeeded("call reset() before using the environment")
         return self.world
 
+    def _index(self, grid: np.ndarray, agent: int) -> int:
+        """``Observer.index``, the same numbers (tests check it), without numpy scalars."""
+        if self.observer.coordinates:
+            y, x = divmod(agent, self._pw)
+            return (x - self._margin) * self._height + (y - self._margin)
+        state = 0
+        for offset, weights in self._cells:
+            state += weights[grid[agent + offset]]
+        return state
+
     def _observation(self, state: int) -> np.ndarray:
-        return np.array([(state // s) % n for s, n in zip(self._strides, self._sizes, strict=True)], dtype=np.int64)
+        if self._readings is not None:
+            return self._readings[state].copy()
+        return np.array(np.unravel_index(state, self.observer.shape), dtype=np.int64)
 
     def _info(self, state: int) -> dict[str, Any]:
         info: dict[str, Any] = {"state": state}
@@ -226,7 +245,7 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
         layout = self.observer.layout
         self.world = ForagingWorld(layout, stream, generate(layout, stream))
         self.steps = 0
-        self.state = self.observer.index(self.world.grid, self.world.agent)
+        self.state = self._index(self.world.grid, self.world.agent)
         return self._observation(self.state), self._info(self.state)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -237,7 +256,7 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
             raise ValueError(f"action must be an integer in [0, {self.setup.n_actions}), not {action!r}")
         reward = world.step(a)
         self.steps += 1
-        self.state = self.observer.index(world.grid, world.agent) + reward * self._arrival
+        self.state = self._index(world.grid, world.agent) + reward * self._arrival
         truncated = self.steps >= self.max_episode_steps
         return self._observation(self.state), float(reward), False, truncated, self._info(self.state)
 
@@ -250,6 +269,13 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
         if self.render_mode == "ansi":
             return render_text(world.grid, world.agent, self.observer.layout) + "\n"
         return rgb_array(world.grid, world.agent, self.observer.layout)
+
+
+def _readings_table(observer: Observer, limit: int = 1 << 16) -> np.ndarray | None:
+    """Every state's readings, row ``s`` for state ``s`` (None for a table too large to keep)."""
+    if observer.n_states > limit:
+        return None
+    return np.stack(np.unravel_index(np.arange(observer.n_states), observer.shape), axis=1).astype(np.int64)
 
 
 def _stream_option(options: dict[str, Any] | None) -> int | None:
