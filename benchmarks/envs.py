@@ -64,7 +64,6 @@ def median(fn: Callable[[], float], repeats: int) -> float:
 
 def ours(args: argparse.Namespace) -> dict[str, float]:
     import gymnasium
-
     import semiotics.worlds.env  # noqa: F401  (registers semiotics/Foraging-v0)
 
     out = {}

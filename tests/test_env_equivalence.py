@@ -20,8 +20,6 @@ from semiotics.learning.train import initial_tables, prepare_runs, train  # noqa
 from semiotics.worlds.env import ENV_ID  # noqa: E402
 from semiotics.worlds.rng import run_seeds  # noqa: E402
 
-from tests.conftest import PAPER  # noqa: E402
-
 
 def choose(row, learner, stream, n):
     """Epsilon-greedy argmax (ties broken at random) or softmax, as eq. 8 and 9."""
