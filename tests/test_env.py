@@ -169,3 +169,22 @@ def test_gymnasium_make_finds_the_env_from_its_module_name():
             "model='examples/paper.sign', agent='xy'); print(env.reset(seed=0)[0].shape)")
     done = subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, capture_output=True, text=True)
     assert done.stdout.strip() == "(2,)"
+
+
+def _readme_python(section: str) -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    body = text.split(f"\n## {section}\n", 1)[1].split("\n## ", 1)[0]
+    blocks = body.split("```python\n")[1:]
+    assert len(blocks) == 1, f"one python example expected in README section {section}"
+    return blocks[0].split("```", 1)[0]
+
+
+def test_readme_gymnasium_example_runs():
+    done = subprocess.run([sys.executable, "-c", _readme_python("Gymnasium")], cwd=ROOT, capture_output=True,
+                          text=True, check=True)
+    lines = done.stdout.splitlines()
+    assert lines[0] == "MultiDiscrete([1 3 3 3 3]) Discrete(5)"
+    food = int(float(lines[1].split(":")[1]))
+    assert 0 < food < 5000
+    assert sum(line.startswith("#") for line in lines) == 17  # the rendered 15 x 15 world and its border
+    assert lines[-1] == "(64, 9) (64,)"
