@@ -105,6 +105,22 @@ def test_the_task_continues_until_truncation():
     assert own.step(4)[3] is False
 
 
+@pytest.mark.parametrize("limit, expected", [(None, 1000), (1500, 1500)])
+def test_gymnasium_make_sets_the_episode_length(limit, expected):
+    env = make() if limit is None else make(max_episode_steps=limit)
+    assert env.spec.max_episode_steps == expected and env.unwrapped.max_episode_steps is None
+    env.reset(seed=0)
+    ends = [t for t in range(1, 1601) if env.step(4)[3]]
+    assert ends[0] == expected
+
+
+def test_the_direct_env_has_the_paper_episodes_and_none_means_never():
+    assert ForagingEnv(PAPER).max_episode_steps == 1000
+    env = ForagingEnv(PAPER, max_episode_steps=None)
+    env.reset(seed=0)
+    assert not any(env.step(4)[3] for _ in range(1200))
+
+
 def test_renders_are_the_pictures_of_semiotics_render():
     env = make(render_mode="ansi")
     env.reset(seed=4)
@@ -129,8 +145,8 @@ def test_step_before_reset_is_refused():
     ({"agent": "typeC"}, SignReferenceError, "unknown sign 'typeC'"),
     ({"agent": "S1"}, SignReferenceError, "not an agent"),
     ({"world": "moon"}, SignReferenceError, "unknown world 'moon'"),
-    ({"max_episode_steps": 0}, ConfigurationError, "max_episode_steps must be a positive integer"),
-    ({"max_episode_steps": 2.5}, ConfigurationError, "max_episode_steps must be a positive integer"),
+    ({"max_episode_steps": 0}, ConfigurationError, "max_episode_steps must be a positive integer or None"),
+    ({"max_episode_steps": 2.5}, ConfigurationError, "max_episode_steps must be a positive integer or None"),
     ({"render_mode": "human"}, ConfigurationError, "render_mode must be one of ansi, rgb_array"),
 ])
 def test_bad_arguments_are_refused_with_the_project_errors(kwargs, error, words):

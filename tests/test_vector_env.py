@@ -56,6 +56,15 @@ def test_env_i_follows_a_single_env_seeded_s_plus_i_bit_for_bit(agent):
     assert sum(truncated) == 0 and sum(ended) == 0  # 130 = 3 * (40 + 1) + 7: mid-episode at the end
 
 
+@pytest.mark.parametrize("kwargs, expected", [({}, 1000), ({"max_episode_steps": 30}, 30)])
+def test_make_vec_sets_the_episode_length(kwargs, expected):
+    envs = make_vec(2, agent="typeB", **kwargs)
+    assert envs.max_episode_steps == expected
+    envs.reset(seed=0)
+    ends = [t for t in range(1, expected + 2) if envs.step(np.array([4, 4]))[3].all()]
+    assert ends == [expected]
+
+
 def test_the_kernel_draws_the_streams_numbers():
     envs = make_vec(2, agent="typeB")
     envs.reset(seed=0)

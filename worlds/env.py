@@ -45,13 +45,16 @@ __all__ = [
     "EnvSetup",
     "prepare_env",
     "observer_actions",
+    "observation_space",
     "action_mask",
     "stream_seed",
     "ENV_ID",
+    "EPISODE_STEPS",
     "RENDER_MODES",
 ]
 
 ENV_ID = "semiotics/Foraging-v0"
+EPISODE_STEPS = 1000  # the registered episode length: the paper's episodes of 1000 steps
 RENDER_MODES = ("ansi", "rgb_array")
 
 
@@ -112,7 +115,7 @@ def _load_model(model: Any) -> Model:
     raise ConfigurationError(f"model must be a Model, a path or source text, not {type(model).__name__}")
 
 
-def prepare_env(model: Any, world: str, agent: str, max_episode_steps: int,
+def prepare_env(model: Any, world: str, agent: str, max_episode_steps: int | None,
                 render_mode: str | None) -> EnvSetup:
     """Validate an environment's arguments and build the agent's observer.
 
@@ -125,9 +128,9 @@ def prepare_env(model: Any, world: str, agent: str, max_episode_steps: int,
     """
     from semiotics.logic.inference import evaluate
 
-    if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) \
-            or max_episode_steps <= 0:
-        raise ConfigurationError(f"max_episode_steps must be a positive integer, not {max_episode_steps!r}")
+    if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or max_episode_steps <= 0
+                                          or not isinstance(max_episode_steps, (int, np.integer))):
+        raise ConfigurationError(f"max_episode_steps must be a positive integer or None, not {max_episode_steps!r}")
     if render_mode is not None and render_mode not in RENDER_MODES:
         raise ConfigurationError(f"render_mode must be one of {', '.join(RENDER_MODES)} or None, not {render_mode!r}")
     loaded = _load_model(model)
@@ -152,7 +155,10 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
     world, agent
         Names of a world block and an agent sign of the model.
     max_episode_steps
-        Steps before the episode is truncated (the task itself never ends).
+        Steps before the episode is truncated (the task itself never ends);
+        None: never by the env itself. ``gymnasium.make`` passes None and
+        truncates with Gymnasium's ``TimeLimit`` instead (the registered
+        limit, 1000, or ``gymnasium.make(..., max_episode_steps=N)``).
     render_mode
         ``"ansi"`` (the world as text, as ``semiotics render`` prints it),
         ``"rgb_array"`` (a frame as in ``semiotics render -o world.gif``) or None.
@@ -184,11 +190,11 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
-    def __init__(self, model: Any, world: str = "paper", agent: str = "typeB", max_episode_steps: int = 1000,
+    def __init__(self, model: Any, world: str = "paper", agent: str = "typeB", max_episode_steps: int | None = 1000,
                  render_mode: str | None = None) -> None:
         self.setup = prepare_env(model, world, agent, max_episode_steps, render_mode)
         self.observer = self.setup.observer
-        self.max_episode_steps = int(max_episode_steps)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.render_mode = render_mode
         self.observation_space = observation_space(self.observer)
         self.action_space = spaces.Discrete(self.setup.n_actions)
@@ -257,7 +263,7 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
         reward = world.step(a)
         self.steps += 1
         self.state = self._index(world.grid, world.agent) + reward * self._arrival
-        truncated = self.steps >= self.max_episode_steps
+        truncated = self.max_episode_steps is not None and self.steps >= self.max_episode_steps
         return self._observation(self.state), float(reward), False, truncated, self._info(self.state)
 
     def render(self) -> Any:  # type: ignore[override]
@@ -294,6 +300,10 @@ def _register() -> None:
             entry_point="semiotics.worlds.env:ForagingEnv",
             vector_entry_point="semiotics.worlds.vector_env:ForagingVectorEnv",
             nondeterministic=False,
+            # Gymnasium's own TimeLimit truncates, so make(..., max_episode_steps=N) sets the episode
+            # length (make does not pass that argument on); the vector env reads None as this limit.
+            max_episode_steps=EPISODE_STEPS,
+            kwargs={"max_episode_steps": None},
         )
 
 

@@ -28,7 +28,14 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numba import njit
-from semiotics.worlds.env import RENDER_MODES, observation_space, observer_actions, prepare_env, stream_seed
+from semiotics.worlds.env import (
+    EPISODE_STEPS,
+    RENDER_MODES,
+    observation_space,
+    observer_actions,
+    prepare_env,
+    stream_seed,
+)
 from semiotics.worlds.grid import generate
 from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
 from semiotics.worlds.render import render_text, rgb_array
@@ -115,7 +122,8 @@ class ForagingVectorEnv(VectorEnv):
     """``num_envs`` independent worlds of one agent, stepped by one compiled kernel.
 
     Takes the keyword arguments of :class:`~semiotics.worlds.env.ForagingEnv`
-    and ``num_envs``. ``info["state"]`` holds each env's table index.
+    and ``num_envs``; ``max_episode_steps`` None means the registered
+    episode length (1000): a vector env always truncates by itself. ``info["state"]`` holds each env's table index.
 
     Examples
     --------
@@ -133,13 +141,14 @@ class ForagingVectorEnv(VectorEnv):
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int, model: Any, world: str = "paper", agent: str = "typeB",
-                 max_episode_steps: int = 1000, render_mode: str | None = None) -> None:
+                 max_episode_steps: int | None = EPISODE_STEPS, render_mode: str | None = None) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs <= 0:
             raise ConfigurationError(f"num_envs must be a positive integer, not {num_envs!r}")
         self.setup = prepare_env(model, world, agent, max_episode_steps, render_mode)
         obs = self.observer = self.setup.observer
         self.num_envs = int(num_envs)
-        self.max_episode_steps = int(max_episode_steps)
+        # None (what gymnasium.make_vec passes unless given a limit): the registered episode length.
+        self.max_episode_steps = EPISODE_STEPS if max_episode_steps is None else int(max_episode_steps)
         self.render_mode = render_mode
         self.single_observation_space = observation_space(obs)
         self.single_action_space = spaces.Discrete(self.setup.n_actions)
