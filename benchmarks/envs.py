@@ -12,7 +12,8 @@ Prints env-steps/s (median of repeats) for
   square (``players=1, sight=1``), the closest to the paper's world; the
   column is skipped with a message when lbforaging cannot be imported.
 
-Every env resets when its episode ends (truncation at 1000 steps for ours;
+Each repeat measures every case once (interleaved, so a busy machine slows all
+alike); ratios are medians of the per-repeat ratios. Every env resets when its episode ends (truncation at 1000 steps for ours;
 LBF ends an episode when its food is gone or at its step limit).
 
     python benchmarks/envs.py [--steps 20000] [--vector-steps 2000] [--num-envs 64] [--repeats 5]
@@ -21,6 +22,7 @@ LBF ends an episode when its food is gone or at its step limit).
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -58,45 +60,41 @@ def vector_speed(envs, calls: int) -> float:
     return calls * n / (time.perf_counter() - start)
 
 
-def median(fn: Callable[[], float], repeats: int) -> float:
-    return statistics.median(fn() for _ in range(repeats))
-
-
-def ours(args: argparse.Namespace) -> dict[str, float]:
+def ours(args: argparse.Namespace) -> dict[str, Callable[[], float]]:
     import gymnasium
     import semiotics.worlds.env  # noqa: F401  (registers semiotics/Foraging-v0)
 
-    out = {}
+    out: dict[str, Callable[[], float]] = {}
     for agent in ("typeB", "typeA"):
         env = gymnasium.make("semiotics/Foraging-v0", model=PAPER, agent=agent)
-        out[f"semiotics {agent}, single env"] = median(
-            lambda env=env: single_speed(env, args.steps, lambda r: int(r.integers(5))), args.repeats)
+        out[f"semiotics {agent}, single env"] = (
+            lambda env=env: single_speed(env, args.steps, lambda r: int(r.integers(5))))
     for agent in ("typeB", "typeA"):
         envs = gymnasium.make_vec("semiotics/Foraging-v0", num_envs=args.num_envs,
                                   vectorization_mode="vector_entry_point", model=PAPER, agent=agent)
-        out[f"semiotics {agent}, vector env N={args.num_envs}"] = median(
-            lambda envs=envs: vector_speed(envs, args.vector_steps), args.repeats)
+        out[f"semiotics {agent}, vector env N={args.num_envs}"] = (
+            lambda envs=envs: vector_speed(envs, args.vector_steps))
     sync = gymnasium.make_vec("semiotics/Foraging-v0", num_envs=args.num_envs, vectorization_mode="sync",
                               model=PAPER, agent="typeB")
-    out[f"semiotics typeB, SyncVectorEnv N={args.num_envs} (N Python envs)"] = median(
-        lambda: vector_speed(sync, max(1, args.steps // args.num_envs)), args.repeats)
+    out[f"semiotics typeB, SyncVectorEnv N={args.num_envs} (N Python envs)"] = (
+        lambda: vector_speed(sync, max(1, args.steps // args.num_envs)))
     return out
 
 
-def lbf(args: argparse.Namespace) -> dict[str, float] | str:
+def lbf(args: argparse.Namespace) -> dict[str, Callable[[], float]] | str:
     try:
         import gymnasium
         import lbforaging  # noqa: F401  (registers the Foraging-* ids)
     except Exception as err:  # any import failure only skips the column
         return f"skipped: lbforaging cannot be imported ({err}); pip install lbforaging"
-    out = {}
     two = gymnasium.make("Foraging-15x15-2p-4f-v3")
-    out["LBF Foraging-15x15-2p-4f-v3 (2 players)"] = median(
-        lambda: single_speed(two, args.steps, lambda r: tuple(int(x) for x in r.integers(6, size=2))), args.repeats)
     one = gymnasium.make("Foraging-15x15-2p-4f-v3", players=1, sight=1, max_episode_steps=1000)
-    out["LBF 15x15, players=1, sight=1 (3x3 view)"] = median(
-        lambda: single_speed(one, args.steps, lambda r: (int(r.integers(6)),)), args.repeats)
-    return out
+    return {
+        "LBF Foraging-15x15-2p-4f-v3 (2 players)":
+            lambda: single_speed(two, args.steps, lambda r: tuple(int(x) for x in r.integers(6, size=2))),
+        "LBF 15x15, players=1, sight=1 (3x3 view)":
+            lambda: single_speed(one, args.steps, lambda r: (int(r.integers(6)),)),
+    }
 
 
 def main() -> None:
@@ -108,21 +106,28 @@ def main() -> None:
     args = parser.parse_args()
     mine = ours(args)
     theirs = lbf(args)
-    width = max(len(k) for k in [*mine, *(theirs if isinstance(theirs, dict) else {})]) + 2
+    cases = {**mine, **(theirs if isinstance(theirs, dict) else {})}
+    # Interleaved: every repeat measures every case once, so a busy machine
+    # slows all columns alike; ratios are medians of the per-repeat ratios.
+    speeds: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(args.repeats):
+        for name, measure in cases.items():
+            speeds[name].append(measure())
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; medians of {args.repeats} interleaved repeats")
+    width = max(len(k) for k in cases) + 2
     print(f"{'environment':<{width}}{'steps/s':>14}")
-    for name, speed in mine.items():
-        print(f"{name:<{width}}{speed:>14,.0f}")
+    for name, values in speeds.items():
+        print(f"{name:<{width}}{statistics.median(values):>14,.0f}")
     if isinstance(theirs, str):
         print(f"{'Level-Based Foraging':<{width}}{theirs}")
         return
-    for name, speed in theirs.items():
-        print(f"{name:<{width}}{speed:>14,.0f}")
-    base = max(theirs.values())
-    single = mine["semiotics typeB, single env"]
-    vector = mine[f"semiotics typeB, vector env N={args.num_envs}"]
-    print(f"\nsingle env (typeB) / fastest LBF: {single / base:.1f}x (aim >= 10x)")
-    print(f"vector env (typeB, N={args.num_envs}): {vector / 1e6:.2f}M steps/s (aim >= 1M); "
-          f"/ fastest LBF: {vector / base:.0f}x")
+    single = speeds["semiotics typeB, single env"]
+    vector = speeds[f"semiotics typeB, vector env N={args.num_envs}"]
+    print()
+    for name in theirs:
+        ratio = statistics.median(a / b for a, b in zip(single, speeds[name], strict=True))
+        print(f"single env (typeB) / {name}: {ratio:.1f}x (aim >= 10x)")
+    print(f"vector env (typeB, N={args.num_envs}): {statistics.median(vector) / 1e6:.2f}M steps/s (aim >= 1M)")
 
 
 if __name__ == "__main__":

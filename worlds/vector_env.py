@@ -65,47 +65,70 @@ def _uniform(states: np.ndarray, i: int) -> float:
 
 @njit(cache=True)
 def step_batch(grids: np.ndarray, free: np.ndarray, n_free: np.ndarray, agents: np.ndarray, states: np.ndarray,
-               actions: np.ndarray, skip: np.ndarray, moves: np.ndarray, offsets: np.ndarray, lookup: np.ndarray,
+               actions: np.ndarray, moves: np.ndarray, offsets: np.ndarray, lookup: np.ndarray,
                strides: np.ndarray, sizes: np.ndarray, coordinates: bool, pw: int, margin: int, height: int,
-               arrival: int, obs: np.ndarray, rewards: np.ndarray, index: np.ndarray) -> None:
-    """Step every world ``i`` with ``skip[i]`` False by ``actions[i]``, in place.
+               arrival: int, steps: np.ndarray, limit: int, ended: np.ndarray, obs: np.ndarray,
+               rewards: np.ndarray, truncated: np.ndarray, index: np.ndarray) -> int:
+    """Step every world ``i`` by ``actions[i]``, in place; return how many episodes ended.
+
+    A world with ``ended[i]`` set was reset (by the caller) after its episode
+    ended at the last call: it does not move, and returns its first
+    observation with reward 0. Every other world moves (the dynamics of
+    :class:`~semiotics.worlds.foraging.ForagingWorld`), is observed (as
+    :class:`~semiotics.worlds.observe.Observer` does, plus ``arrival`` on a
+    step that arrives on food), counts the step, and is truncated at
+    ``limit`` steps (``ended[i]`` is then set for the next call). Returns
+    ``-1 - i`` without changing anything when ``actions[i]`` is not an action.
 
     Shapes: grids (N, G) int8; free (N, F) with n_free (N,); agents, states
-    (uint64), actions, skip (N,); obs (N, K); rewards, index (N,). The dynamics
-    are :class:`~semiotics.worlds.foraging.ForagingWorld`'s, the observation
-    :class:`~semiotics.worlds.observe.Observer`'s (plus ``arrival`` on a step
-    that arrives on food).
+    (uint64), actions, steps, ended, rewards (float), truncated, index (N,);
+    obs (N, K).
     """
+    n_actions = moves.shape[0]
     for i in range(grids.shape[0]):
-        if skip[i]:
-            continue
-        agent = agents[i]
-        target = agent + moves[actions[i]]
-        code = grids[i, target]
-        if code == BORDER or code == INTERIOR:
-            target = agent
-        agent = target
-        reward = 0
-        if grids[i, agent] == FOOD:
-            reward = 1
-            grids[i, agent] = EMPTY
-            while True:
-                cell = free[i, int(_uniform(states, i) * n_free[i])]
-                if grids[i, cell] == EMPTY and cell != agent:
-                    grids[i, cell] = FOOD
-                    break
-        agents[i] = agent
-        if coordinates:
-            s = (agent % pw - margin) * height + (agent // pw - margin)
+        if actions[i] < 0 or actions[i] >= n_actions:
+            return -1 - i
+    n_ended = 0
+    for i in range(grids.shape[0]):
+        if ended[i]:
+            ended[i] = False
+            rewards[i] = 0.0
+            truncated[i] = False
+            s = index[i]
         else:
-            s = 0
-            for k in range(offsets.shape[0]):
-                s += lookup[k, grids[i, agent + offsets[k]]] * strides[k]
-        s += reward * arrival
-        index[i] = s
-        rewards[i] = reward
+            agent = agents[i]
+            target = agent + moves[actions[i]]
+            code = grids[i, target]
+            if code == BORDER or code == INTERIOR:
+                target = agent
+            agent = target
+            reward = 0
+            if grids[i, agent] == FOOD:
+                reward = 1
+                grids[i, agent] = EMPTY
+                while True:
+                    cell = free[i, int(_uniform(states, i) * n_free[i])]
+                    if grids[i, cell] == EMPTY and cell != agent:
+                        grids[i, cell] = FOOD
+                        break
+            agents[i] = agent
+            if coordinates:
+                s = (agent % pw - margin) * height + (agent // pw - margin)
+            else:
+                s = 0
+                for k in range(offsets.shape[0]):
+                    s += lookup[k, grids[i, agent + offsets[k]]] * strides[k]
+            s += reward * arrival
+            index[i] = s
+            rewards[i] = reward
+            steps[i] += 1
+            truncated[i] = steps[i] >= limit
+            if truncated[i]:
+                ended[i] = True
+                n_ended += 1
         for k in range(sizes.shape[0]):
             obs[i, k] = (s // strides[k]) % sizes[k]
+    return n_ended
 
 
 def _seeds(seed: int | list[int | None] | None, n: int) -> list[int | None]:
@@ -163,6 +186,9 @@ class ForagingVectorEnv(VectorEnv):
         self._states = np.zeros(n, dtype=np.uint64)
         self._steps = np.zeros(n, dtype=np.int64)
         self._needs_reset = np.zeros(n, dtype=bool)
+        self._ended_count = 0
+        self._every = np.ones(n, dtype=bool)  # info's mask: every env reports its state (shared, read-only)
+        self._every.setflags(write=False)
         self._index = np.zeros(n, dtype=np.int64)
         self._rngs: list[np.random.Generator] | None = None
         self._moves = np.array([dy * layout.padded_width + dx for dx, dy in observer_actions(obs)], dtype=np.int64)
@@ -171,7 +197,8 @@ class ForagingVectorEnv(VectorEnv):
         self._fixed = (obs.offsets, obs.lookup, self._strides, self._sizes, bool(obs.coordinates),
                        layout.padded_width, layout.margin, layout.height, int(obs.arrival_bonus))
 
-    def _generate(self, i: int, start: int | None = None) -> None:
+    def _generate(self, i: int, start: int | None = None, ended: bool = False) -> None:
+        """A fresh world in env ``i``; ``ended`` keeps the flag that tells the kernel not to move it."""
         assert self._rngs is not None
         stream = PyStream(stream_seed(self._rngs[i]) if start is None else start)
         world = generate(self.observer.layout, stream)
@@ -181,14 +208,14 @@ class ForagingVectorEnv(VectorEnv):
         self._agents[i] = world.agent
         self._states[i] = stream.state
         self._steps[i] = 0
-        self._needs_reset[i] = False
+        self._needs_reset[i] = ended
         self._index[i] = self.observer.index(self._grids[i], world.agent)
 
     def _observations(self) -> np.ndarray:
         return (self._index[:, None] // self._strides[None, :]) % self._sizes[None, :]
 
     def _info(self) -> dict[str, Any]:
-        return {"state": self._index.copy(), "_state": np.ones(self.num_envs, dtype=bool)}
+        return {"state": self._index.copy(), "_state": self._every}
 
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -202,6 +229,7 @@ class ForagingVectorEnv(VectorEnv):
             raise ConfigurationError(f"options['stream_seeds'] must hold {self.num_envs} integers")
         for i in range(self.num_envs):
             self._generate(i, None if starts is None else int(starts[i]))
+        self._ended_count = 0
         return self._observations(), self._info()
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -209,20 +237,23 @@ class ForagingVectorEnv(VectorEnv):
         if self._rngs is None:
             raise gymnasium.error.ResetNeeded("call reset() before step()")
         a = np.asarray(actions)
-        if a.shape != (self.num_envs,) or not np.issubdtype(a.dtype, np.integer) \
-                or (a.size and (a.min() < 0 or a.max() >= self.setup.n_actions)):
+        if a.shape != (self.num_envs,) or a.dtype.kind not in "iu":
             raise ValueError(f"actions must be {self.num_envs} integers in [0, {self.setup.n_actions}), not {actions!r}")
-        skip = self._needs_reset.copy()
-        for i in np.flatnonzero(skip):
-            self._generate(int(i))
-        obs = self._observations()
-        rewards = np.zeros(self.num_envs, dtype=np.int64)
-        step_batch(self._grids, self._free, self._n_free, self._agents, self._states, a.astype(np.int64, copy=False),
-                   skip, self._moves, *self._fixed, obs, rewards, self._index)
-        self._steps += ~skip
-        truncated = (self._steps >= self.max_episode_steps) & ~skip
-        self._needs_reset = truncated.copy()
-        return obs, rewards.astype(np.float64), np.zeros(self.num_envs, dtype=bool), truncated, self._info()
+        if self._ended_count:
+            for i in np.flatnonzero(self._needs_reset):
+                self._generate(int(i), ended=True)
+        n = self.num_envs
+        obs = np.empty((n, len(self._strides)), dtype=np.int64)
+        rewards = np.empty(n, dtype=np.float64)
+        truncated = np.empty(n, dtype=bool)
+        done = step_batch(self._grids, self._free, self._n_free, self._agents, self._states,
+                          a.astype(np.int64, copy=False), self._moves, *self._fixed, self._steps,
+                          self.max_episode_steps, self._needs_reset, obs, rewards, truncated, self._index)
+        if done < 0:
+            raise ValueError(f"actions must be {n} integers in [0, {self.setup.n_actions}), "
+                             f"not {a[-1 - done]!r} (env {-1 - done})")
+        self._ended_count = done
+        return obs, rewards, np.zeros(n, dtype=bool), truncated, self._info()
 
     def render(self) -> tuple[Any, ...] | None:
         """Each env's picture (text for ``ansi``, a frame for ``rgb_array``); None without a render mode."""
