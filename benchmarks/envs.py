@@ -1,8 +1,8 @@
 """Speed of the Gymnasium environments, side by side with Level-Based Foraging's, in one run.
 
 Prints env-steps/s (median of repeats) for
-- ``semiotics/Foraging-v0`` through ``gymnasium.make`` (its checker and
-  order wrappers included), typeB and typeA, random actions;
+- ``semiotics/Foraging-v0`` through ``gymnasium.make`` (its checker, order
+  and time-limit wrappers included), typeB and typeA, random actions;
 - its vector form, ``make_vec(..., num_envs=N, vectorization_mode="vector_entry_point")``
   (one numba kernel; steps counted as N per call), and Gymnasium's
   ``SyncVectorEnv`` over N single envs for comparison;
@@ -12,9 +12,10 @@ Prints env-steps/s (median of repeats) for
   square (``players=1, sight=1``), the closest to the paper's world; the
   column is skipped with a message when lbforaging cannot be imported.
 
-Each repeat measures every case once (interleaved, so a busy machine slows all
-alike); ratios are medians of the per-repeat ratios. Every env resets when its episode ends (truncation at 1000 steps for ours;
-LBF ends an episode when its food is gone or at its step limit).
+Each repeat measures every case once (interleaved, so a busy machine slows
+all alike); ratios are medians of the per-repeat ratios. Every env resets
+when its episode ends (truncation at 1000 steps for ours; LBF ends an episode
+when its food is gone or at its step limit).
 
     python benchmarks/envs.py [--steps 20000] [--vector-steps 2000] [--num-envs 64] [--repeats 5]
 """
