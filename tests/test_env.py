@@ -135,6 +135,13 @@ def test_renders_are_the_pictures_of_semiotics_render():
     assert np.array_equal(frame, rgb_array(world.grid, world.agent, env.unwrapped.observer.layout))
 
 
+def test_render_without_a_mode_warns_and_draws_nothing():
+    env = ForagingEnv(PAPER)
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+
+
 def test_step_before_reset_is_refused():
     env = ForagingEnv(PAPER)
     with pytest.raises(gymnasium.error.ResetNeeded):

@@ -91,6 +91,15 @@ def test_seeds_may_be_a_list_and_none_differs_between_instances():
     assert not np.array_equal(a._grids, b._grids)
 
 
+def test_stream_seeds_start_each_envs_stream_as_a_single_envs_stream_seed():
+    envs = make_vec(2, agent="typeA")
+    envs.reset(options={"stream_seeds": [3, 2**64 - 1]})
+    for i, start in enumerate([3, 2**64 - 1]):
+        single = ForagingEnv(PAPER, agent="typeA")
+        single.reset(options={"stream_seed": start})
+        assert np.array_equal(envs._grids[i], single.world.grid) and envs._states[i] == single.stream.state
+
+
 def test_render_gives_each_envs_picture():
     envs = make_vec(2, agent="typeB", render_mode="ansi")
     envs.reset(seed=1)
@@ -111,5 +120,9 @@ def test_bad_actions_seeds_and_sizes_are_refused():
             envs.step(actions)
     with pytest.raises(ConfigurationError, match="seed must be None, an integer or a list of 2 seeds"):
         envs.reset(seed=[1, 2, 3])
+    with pytest.raises(ConfigurationError, match="stream_seeds"):
+        envs.reset(options={"stream_seeds": [1]})
+    with pytest.raises(ConfigurationError, match="stream_seeds"):
+        envs.reset(options={"stream_seeds": [1, 2**64]})
     with pytest.raises(ConfigurationError, match="num_envs must be a positive integer"):
         ForagingVectorEnv(0, PAPER)

@@ -48,6 +48,7 @@ __all__ = [
     "observation_space",
     "action_mask",
     "stream_seed",
+    "stream_start",
     "ENV_ID",
     "EPISODE_STEPS",
     "RENDER_MODES",
@@ -171,7 +172,8 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
     on arriving on food, else 0. ``reset(seed=...)`` seeds ``np_random``,
     which seeds the project's counter-based stream; that stream generates the
     world and re-creates food. ``reset(options={"stream_seed": s})`` starts
-    the stream at ``s`` instead (the engine's runs start it from their seed).
+    the stream at ``s`` instead (as the engine starts a run's stream from
+    its seed), for replaying a run of ``train``.
 
     Examples
     --------
@@ -284,13 +286,17 @@ def _readings_table(observer: Observer, limit: int = 1 << 16) -> np.ndarray | No
     return np.stack(np.unravel_index(np.arange(observer.n_states), observer.shape), axis=1).astype(np.int64)
 
 
+def stream_start(value: Any, what: str = "options['stream_seed']") -> int:
+    """A stream's initial state given by a caller, checked: an integer in [0, 2**64)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= int(value) <= MASK:
+        raise ConfigurationError(f"{what} must be an integer in [0, 2**64), not {value!r}")
+    return int(value)
+
+
 def _stream_option(options: dict[str, Any] | None) -> int | None:
     if not options or "stream_seed" not in options:
         return None
-    value = options["stream_seed"]
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= int(value) <= MASK:
-        raise ConfigurationError(f"options['stream_seed'] must be an integer in [0, 2**64), not {value!r}")
-    return int(value)
+    return stream_start(options["stream_seed"])
 
 
 def _register() -> None:

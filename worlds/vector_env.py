@@ -35,6 +35,7 @@ from semiotics.worlds.env import (
     observer_actions,
     prepare_env,
     stream_seed,
+    stream_start,
 )
 from semiotics.worlds.grid import generate
 from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
@@ -219,16 +220,22 @@ class ForagingVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        """Generate a fresh world in every env (env ``i`` seeded with ``seed + i``)."""
+        """Generate a fresh world in every env (env ``i`` seeded with ``seed + i``).
+
+        ``options={"stream_seeds": [...]}`` starts env ``i``'s stream at the
+        ``i``-th value instead (as ``ForagingEnv``'s ``stream_seed``).
+        """
         seeds = _seeds(seed, self.num_envs)
         if seed is not None or self._rngs is None:
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
             self._np_random = self._rngs[0]
         starts = (options or {}).get("stream_seeds")
-        if starts is not None and len(starts) != self.num_envs:
-            raise ConfigurationError(f"options['stream_seeds'] must hold {self.num_envs} integers")
+        if starts is not None:
+            if not isinstance(starts, (list, tuple, np.ndarray)) or len(starts) != self.num_envs:
+                raise ConfigurationError(f"options['stream_seeds'] must hold {self.num_envs} integers, not {starts!r}")
+            starts = [stream_start(v, "options['stream_seeds']") for v in starts]
         for i in range(self.num_envs):
-            self._generate(i, None if starts is None else int(starts[i]))
+            self._generate(i, None if starts is None else starts[i])
         self._ended_count = 0
         return self._observations(), self._info()
 
