@@ -154,6 +154,8 @@ def test_step_before_reset_is_refused():
     ({"world": "moon"}, SignReferenceError, "unknown world 'moon'"),
     ({"max_episode_steps": 0}, ConfigurationError, "max_episode_steps must be a positive integer or None"),
     ({"max_episode_steps": 2.5}, ConfigurationError, "max_episode_steps must be a positive integer or None"),
+    ({"max_episode_steps": "5"}, ConfigurationError, "max_episode_steps must be a positive integer or None"),
+    ({"agent": 3}, ConfigurationError, "agent must be a name in the model"),
     ({"render_mode": "human"}, ConfigurationError, "render_mode must be one of ansi, rgb_array"),
 ])
 def test_bad_arguments_are_refused_with_the_project_errors(kwargs, error, words):

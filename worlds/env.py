@@ -129,11 +129,15 @@ def prepare_env(model: Any, world: str, agent: str, max_episode_steps: int | Non
     """
     from semiotics.logic.inference import evaluate
 
-    if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or max_episode_steps <= 0
-                                          or not isinstance(max_episode_steps, (int, np.integer))):
+    if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
+                                          or not isinstance(max_episode_steps, (int, np.integer))
+                                          or max_episode_steps <= 0):
         raise ConfigurationError(f"max_episode_steps must be a positive integer or None, not {max_episode_steps!r}")
     if render_mode is not None and render_mode not in RENDER_MODES:
         raise ConfigurationError(f"render_mode must be one of {', '.join(RENDER_MODES)} or None, not {render_mode!r}")
+    for what, name in (("world", world), ("agent", agent)):
+        if not isinstance(name, str):
+            raise ConfigurationError(f"{what} must be a name in the model, not {name!r}")
     loaded = _load_model(model)
     world_spec = loaded.world(world)
     loaded.agent(agent)
