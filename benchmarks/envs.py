@@ -63,6 +63,7 @@ def vector_speed(envs, calls: int) -> float:
 
 def ours(args: argparse.Namespace) -> dict[str, Callable[[], float]]:
     import gymnasium
+
     import semiotics.worlds.env  # noqa: F401  (registers semiotics/Foraging-v0)
 
     out: dict[str, Callable[[], float]] = {}

@@ -10,33 +10,52 @@ import pytest
 gymnasium = pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
-from semiotics.worlds.env import ENV_ID, ForagingEnv, observer_actions  # noqa: E402
-from semiotics.worlds.render import render_text, rgb_array  # noqa: E402
 
 from semiotics.errors import ConfigurationError, SemioticsError, SignReferenceError  # noqa: E402
+from semiotics.worlds.env import ENV_ID, ForagingEnv, observer_actions  # noqa: E402
+from semiotics.worlds.render import render_text, rgb_array  # noqa: E402
 from tests.conftest import PAPER, ROOT  # noqa: E402
 
 AGENTS = ["typeA", "typeB", "xy"]
+KING = ROOT / "examples" / "king.sign"
+CHECKED = [(PAPER, "paper", a) for a in AGENTS] + [(KING, "field", a) for a in ("king", "rook4", "sitter")]
 
 
 def make(agent="typeB", **kwargs):
     return gymnasium.make(ENV_ID, model=PAPER, agent=agent, **kwargs)
 
 
-@pytest.mark.parametrize("agent, nvec", [("typeA", [1] + [3] * 8), ("typeB", [1, 3, 3, 3, 3]), ("xy", [15, 15])])
-def test_spaces_come_from_the_signs(agent, nvec):
-    env = make(agent)
+@pytest.mark.parametrize("path, world, agent, nvec, moves", [
+    (PAPER, "paper", "typeA", [1] + [3] * 8, 5),
+    (PAPER, "paper", "typeB", [1, 3, 3, 3, 3], 5),
+    (PAPER, "paper", "xy", [15, 15], 5),
+    (KING, "field", "king", [1] + [3] * 8, 9),
+    (KING, "field", "rook4", [1, 3, 3, 3, 3], 4),
+    (KING, "field", "sitter", [1, 3, 3, 3, 3], 1),
+])
+def test_spaces_come_from_the_signs(path, world, agent, nvec, moves):
+    env = gymnasium.make(ENV_ID, model=path, world=world, agent=agent)
     assert env.observation_space.nvec.tolist() == nvec
-    assert env.action_space.n == len(observer_actions(env.unwrapped.observer)) == 5
+    assert env.action_space.n == len(observer_actions(env.unwrapped.observer)) == moves
 
 
-@pytest.mark.parametrize("agent", AGENTS)
-def test_check_env_passes_on_the_env_made_by_gymnasium(agent):
-    env = make(agent)
+@pytest.mark.parametrize("path, world, agent", CHECKED, ids=lambda v: getattr(v, "name", v))
+def test_check_env_passes_on_the_env_made_by_gymnasium(path, world, agent):
+    env = gymnasium.make(ENV_ID, model=path, world=world, agent=agent)
     assert env.unwrapped.spec is not None and env.unwrapped.spec.nondeterministic is False
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a checker warning fails the test too
         check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_king_moves_reach_the_diagonal_cells():
+    env = ForagingEnv(KING, world="field", agent="king")
+    env.reset(seed=0)
+    names = env.observer.actions.names
+    x, y = env.world.position()
+    env.step(names.index("southeast" if x < 7 else "northwest"))
+    x2, y2 = env.world.position()
+    assert abs(x2 - x) == 1 and abs(y2 - y) == 1
 
 
 def test_model_may_be_a_model_a_path_or_text(paper_model):
@@ -204,10 +223,10 @@ def _readme_python(section: str) -> str:
     return blocks[0].split("```", 1)[0]
 
 
-def test_readme_gymnasium_example_runs():
-    done = subprocess.run([sys.executable, "-c", _readme_python("Gymnasium")], cwd=ROOT, capture_output=True,
-                          text=True, check=True)
-    lines = done.stdout.splitlines()
+def test_readme_gymnasium_example_prints_what_it_says(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)  # tests/test_readme.py runs every README example; this one checks its output
+    exec(compile(_readme_python("Gymnasium"), "README.md Gymnasium example", "exec"), {})
+    lines = capsys.readouterr().out.splitlines()
     assert lines[0] == "MultiDiscrete([1 3 3 3 3]) Discrete(5)"
     food = int(float(lines[1].split(":")[1]))
     assert 0 < food < 5000

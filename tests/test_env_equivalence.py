@@ -16,9 +16,13 @@ import pytest
 
 gymnasium = pytest.importorskip("gymnasium")
 
-from semiotics.learning.train import initial_tables, prepare_runs, train  # noqa: E402
+from semiotics import load  # noqa: E402
+from semiotics.learning.train import Budget, initial_tables, prepare_runs, train  # noqa: E402
 from semiotics.worlds.env import ENV_ID  # noqa: E402
 from semiotics.worlds.rng import run_seeds  # noqa: E402
+from tests.conftest import PAPER, ROOT  # noqa: E402
+
+KING = ROOT / "examples" / "king.sign"
 
 
 def choose(row, learner, stream, n):
@@ -74,22 +78,27 @@ def learn(env, learner, q, steps, stream_seed):
     return counts, food
 
 
-@pytest.mark.parametrize("agent, learner_name, update", [
-    ("typeB", "greedy", "qlearning"),
-    ("typeA", "greedy", "qlearning"),
-    ("xy", "greedy", "qlearning"),
-    ("typeB", "boltz", "qlearning"),
-    ("typeA", "greedy", "sarsa"),
+@pytest.mark.parametrize("path, world, agent, learner_name, update", [
+    (PAPER, "paper", "typeB", "greedy", "qlearning"),
+    (PAPER, "paper", "typeA", "greedy", "qlearning"),
+    (PAPER, "paper", "xy", "greedy", "qlearning"),
+    (PAPER, "paper", "typeB", "boltz", "qlearning"),
+    (PAPER, "paper", "typeA", "greedy", "sarsa"),
+    (KING, "field", "king", "greedy", "qlearning"),  # nine king moves
+    (KING, "field", "rook4", "greedy", "qlearning"),  # four moves, no stay
 ])
-def test_gymnasium_q_learner_reproduces_the_engine_bit_for_bit(paper_model, agent, learner_name, update):
+def test_gymnasium_q_learner_reproduces_the_engine_bit_for_bit(path, world, agent, learner_name, update):
     steps, seed = 3000, 8
-    learner = dataclasses.replace(paper_model.learner(learner_name), update=update)
-    engine = train(paper_model, agent, learner, "paper", steps=steps, runs=1, seed=seed, episode=steps)
-
-    env = gymnasium.make(ENV_ID, model=paper_model, agent=agent, max_episode_steps=steps)
+    model = load(path)
+    learner = dataclasses.replace(model.learner(learner_name), update=update)
+    env = gymnasium.make(ENV_ID, model=model, world=world, agent=agent, max_episode_steps=steps)
     observer = env.unwrapped.observer
+    engine = train(observer, learner, Budget(steps, 1, steps), seed=seed)
+
     seeds = run_seeds(seed, 1)
-    q = initial_tables(learner, observer.n_states, seeds)[0]
+    n_actions = env.action_space.n
+    assert n_actions == len(observer.actions) == engine.q.shape[-1]
+    q = initial_tables(learner, observer.n_states, n_actions, seeds)[0]
     start = int(seeds[0].generate_state(1, np.uint64)[0])  # the run's stream seed
     env.reset(options={"stream_seed": start})
     setup = prepare_runs(observer, learner, seeds)

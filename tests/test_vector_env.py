@@ -5,12 +5,13 @@ import pytest
 
 gymnasium = pytest.importorskip("gymnasium")
 
+from semiotics.errors import ConfigurationError  # noqa: E402
 from semiotics.worlds.env import ENV_ID, ForagingEnv  # noqa: E402
 from semiotics.worlds.rng import PyStream  # noqa: E402
 from semiotics.worlds.vector_env import ForagingVectorEnv  # noqa: E402
+from tests.conftest import PAPER, ROOT  # noqa: E402
 
-from semiotics.errors import ConfigurationError  # noqa: E402
-from tests.conftest import PAPER  # noqa: E402
+KING = ROOT / "examples" / "king.sign"
 
 
 def make_vec(n, **kwargs):
@@ -26,16 +27,19 @@ def test_make_vec_builds_the_compiled_vector_env():
     assert envs.observation_space.contains(obs) and info["state"].shape == (3,)
 
 
-@pytest.mark.parametrize("agent", ["typeA", "typeB", "xy"])
-def test_env_i_follows_a_single_env_seeded_s_plus_i_bit_for_bit(agent):
+@pytest.mark.parametrize("path, world, agent", [(PAPER, "paper", "typeA"), (PAPER, "paper", "typeB"),
+                                               (PAPER, "paper", "xy"), (KING, "field", "king")],
+                         ids=["typeA", "typeB", "xy", "king"])
+def test_env_i_follows_a_single_env_seeded_s_plus_i_bit_for_bit(path, world, agent):
     n, seed, limit, steps = 5, 11, 40, 130  # three truncations and autoresets
-    envs = make_vec(n, agent=agent, max_episode_steps=limit)
-    singles = [ForagingEnv(PAPER, agent=agent, max_episode_steps=limit) for _ in range(n)]
+    envs = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", model=path,
+                              world=world, agent=agent, max_episode_steps=limit)
+    singles = [ForagingEnv(path, world=world, agent=agent, max_episode_steps=limit) for _ in range(n)]
     obs, info = envs.reset(seed=seed)
     starts = [e.reset(seed=seed + i) for i, e in enumerate(singles)]
     assert np.array_equal(obs, np.stack([o for o, _ in starts]))
     assert info["state"].tolist() == [i["state"] for _, i in starts]
-    actions = np.random.default_rng(0).integers(0, 5, size=(steps, n))
+    actions = np.random.default_rng(0).integers(0, envs.single_action_space.n, size=(steps, n))
     ended = [False] * n
     food = 0
     for t in range(steps):

@@ -27,15 +27,14 @@ from typing import TYPE_CHECKING, Any
 import gymnasium
 import numpy as np
 from gymnasium import spaces
-from semiotics.worlds.foraging import ForagingWorld
-from semiotics.worlds.grid import generate
-from semiotics.worlds.objects import MOVES
-from semiotics.worlds.observe import Observer, build_observer
-from semiotics.worlds.render import render_text, rgb_array
-from semiotics.worlds.rng import MASK, PyStream
 
 from semiotics.errors import ConfigurationError
 from semiotics.model.specs import WorldSpec
+from semiotics.worlds.foraging import ForagingWorld
+from semiotics.worlds.grid import generate
+from semiotics.worlds.observe import Observer, build_observer
+from semiotics.worlds.render import render_text, rgb_array
+from semiotics.worlds.rng import MASK, PyStream
 
 if TYPE_CHECKING:
     from semiotics.model import Model
@@ -62,9 +61,8 @@ RENDER_MODES = ("ansi", "rgb_array")
 def observer_actions(observer: Observer) -> tuple[tuple[int, int], ...]:
     """The agent's actions as (dx, dy) moves, in the order of its table's action axis.
 
-    The observer's own actions when it carries them (the agent's action
-    signs), else the paper's five moves shared by every agent. The action
-    space has one action per move.
+    They are the agent's action signs (the paper's five when the file
+    declares none); the action space has one action per move.
 
     Examples
     --------
@@ -73,11 +71,11 @@ def observer_actions(observer: Observer) -> tuple[tuple[int, int], ...]:
     >>> model = load("examples/paper.sign")
     >>> observer_actions(build_observer(evaluate(model), "typeB", model.world("paper")))
     ((-1, 0), (1, 0), (0, -1), (0, 1), (0, 0))
+    >>> king = load("examples/king.sign")
+    >>> len(observer_actions(build_observer(evaluate(king), "king", king.world("field"))))
+    9
     """
-    actions = getattr(observer, "actions", None)
-    if actions is None:
-        return MOVES
-    return tuple(tuple(m) for m in getattr(actions, "moves", actions))  # type: ignore[misc]
+    return tuple(observer.actions.moves)
 
 
 def action_mask(observer: Observer, state: int) -> np.ndarray | None:
@@ -205,6 +203,7 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
         self.observation_space = observation_space(self.observer)
         self.action_space = spaces.Discrete(self.setup.n_actions)
         self._arrival = int(self.observer.arrival_bonus)
+        self._moves = observer_actions(self.observer)
         # The observer's index as plain Python ints (a step reads a few cells;
         # numpy scalars would cost more than the step itself): reading times stride.
         obs = self.observer
@@ -255,7 +254,7 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
         start = _stream_option(options)
         stream = PyStream(stream_seed(self.np_random) if start is None else start)
         layout = self.observer.layout
-        self.world = ForagingWorld(layout, stream, generate(layout, stream))
+        self.world = ForagingWorld(layout, stream, self._moves, generate(layout, stream))
         self.steps = 0
         self.state = self._index(self.world.grid, self.world.agent)
         return self._observation(self.state), self._info(self.state)

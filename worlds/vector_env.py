@@ -28,67 +28,49 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numba import njit
+
+from semiotics.errors import ConfigurationError
 from semiotics.worlds.env import (
     EPISODE_STEPS,
     RENDER_MODES,
     observation_space,
-    observer_actions,
     prepare_env,
     stream_seed,
     stream_start,
 )
 from semiotics.worlds.grid import generate
-from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
+from semiotics.worlds.kernels import Sensing, observe, step
 from semiotics.worlds.render import render_text, rgb_array
-from semiotics.worlds.rng import GOLDEN, PyStream
-
-from semiotics.errors import ConfigurationError
+from semiotics.worlds.rng import PyStream
 
 __all__ = ["ForagingVectorEnv", "step_batch"]
 
-# splitmix64, as in semiotics.worlds.rng (the tests check the draws agree bit for bit).
-_GOLDEN = np.uint64(GOLDEN)
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
-_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
-_TO_UNIT = 1.0 / 9007199254740992.0
-
-
-@njit(cache=True, inline="always")
-def _uniform(states: np.ndarray, i: int) -> float:
-    s = states[i] + _GOLDEN
-    states[i] = s
-    z = (s ^ (s >> _S30)) * _M1
-    z = (z ^ (z >> _S27)) * _M2
-    z = z ^ (z >> _S31)
-    return float(z >> _S11) * _TO_UNIT
-
-
 @njit(cache=True)
-def step_batch(grids: np.ndarray, free: np.ndarray, n_free: np.ndarray, agents: np.ndarray, states: np.ndarray,
-               actions: np.ndarray, moves: np.ndarray, offsets: np.ndarray, lookup: np.ndarray,
-               strides: np.ndarray, sizes: np.ndarray, coordinates: bool, pw: int, margin: int, height: int,
-               arrival: int, steps: np.ndarray, limit: int, ended: np.ndarray, obs: np.ndarray,
-               rewards: np.ndarray, truncated: np.ndarray, index: np.ndarray) -> int:
+def step_batch(grids: np.ndarray, free: np.ndarray, n_free: np.ndarray, agents: np.ndarray, streams: np.ndarray,
+               actions: np.ndarray, moves: np.ndarray, sensing: Sensing, sizes: np.ndarray, steps: np.ndarray,
+               limit: int, ended: np.ndarray, obs: np.ndarray, rewards: np.ndarray, truncated: np.ndarray,
+               index: np.ndarray) -> int:
     """Step every world ``i`` by ``actions[i]``, in place; return how many episodes ended.
 
     A world with ``ended[i]`` set was reset (by the caller) after its episode
     ended at the last call: it does not move, and returns its first
-    observation with reward 0. Every other world moves (the dynamics of
-    :class:`~semiotics.worlds.foraging.ForagingWorld`), is observed (as
-    :class:`~semiotics.worlds.observe.Observer` does, plus ``arrival`` on a
+    observation with reward 0. Every other world takes the compiled step
+    (:func:`semiotics.worlds.kernels.step`, the twin of
+    :class:`~semiotics.worlds.foraging.ForagingWorld`), is observed
+    (:func:`~semiotics.worlds.kernels.observe`, plus the arrival bonus on a
     step that arrives on food), counts the step, and is truncated at
     ``limit`` steps (``ended[i]`` is then set for the next call). Returns
     ``-1 - i`` without changing anything when ``actions[i]`` is not an action.
 
-    Shapes: grids (N, G) int8; free (N, F) with n_free (N,); agents, states
+    Shapes: grids (N, G) int8; free (N, F) with n_free (N,); agents, streams
     (uint64), actions, steps, ended, rewards (float), truncated, index (N,);
-    obs (N, K).
+    obs (N, K); moves (A,) flat offsets; sizes (K,) the alphabet sizes.
     """
     n_actions = moves.shape[0]
     for i in range(grids.shape[0]):
         if actions[i] < 0 or actions[i] >= n_actions:
             return -1 - i
+    strides = sensing.strides
     n_ended = 0
     for i in range(grids.shape[0]):
         if ended[i]:
@@ -97,29 +79,9 @@ def step_batch(grids: np.ndarray, free: np.ndarray, n_free: np.ndarray, agents: 
             truncated[i] = False
             s = index[i]
         else:
-            agent = agents[i]
-            target = agent + moves[actions[i]]
-            code = grids[i, target]
-            if code == BORDER or code == INTERIOR:
-                target = agent
-            agent = target
-            reward = 0
-            if grids[i, agent] == FOOD:
-                reward = 1
-                grids[i, agent] = EMPTY
-                while True:
-                    cell = free[i, int(_uniform(states, i) * n_free[i])]
-                    if grids[i, cell] == EMPTY and cell != agent:
-                        grids[i, cell] = FOOD
-                        break
+            agent, reward = step(grids[i], free[i], n_free[i], agents[i], moves[actions[i]], streams, i)
             agents[i] = agent
-            if coordinates:
-                s = (agent % pw - margin) * height + (agent // pw - margin)
-            else:
-                s = 0
-                for k in range(offsets.shape[0]):
-                    s += lookup[k, grids[i, agent + offsets[k]]] * strides[k]
-            s += reward * arrival
+            s = observe(grids[i], agent, sensing) + reward * sensing.arrival
             index[i] = s
             rewards[i] = reward
             steps[i] += 1
@@ -192,11 +154,10 @@ class ForagingVectorEnv(VectorEnv):
         self._every.setflags(write=False)
         self._index = np.zeros(n, dtype=np.int64)
         self._rngs: list[np.random.Generator] | None = None
-        self._moves = np.array([dy * layout.padded_width + dx for dx, dy in observer_actions(obs)], dtype=np.int64)
+        self._moves = obs.flat_moves()
+        self._sensing = obs.sensing()
         self._strides = obs.strides.astype(np.int64)
         self._sizes = np.array(obs.shape, dtype=np.int64)
-        self._fixed = (obs.offsets, obs.lookup, self._strides, self._sizes, bool(obs.coordinates),
-                       layout.padded_width, layout.margin, layout.height, int(obs.arrival_bonus))
 
     def _generate(self, i: int, start: int | None = None, ended: bool = False) -> None:
         """A fresh world in env ``i``; ``ended`` keeps the flag that tells the kernel not to move it."""
@@ -254,7 +215,7 @@ class ForagingVectorEnv(VectorEnv):
         rewards = np.empty(n, dtype=np.float64)
         truncated = np.empty(n, dtype=bool)
         done = step_batch(self._grids, self._free, self._n_free, self._agents, self._states,
-                          a.astype(np.int64, copy=False), self._moves, *self._fixed, self._steps,
+                          a.astype(np.int64, copy=False), self._moves, self._sensing, self._sizes, self._steps,
                           self.max_episode_steps, self._needs_reset, obs, rewards, truncated, self._index)
         if done < 0:
             raise ValueError(f"actions must be {n} integers in [0, {self.setup.n_actions}), "
