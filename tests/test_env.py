@@ -18,7 +18,9 @@ from tests.conftest import PAPER, ROOT  # noqa: E402
 
 AGENTS = ["typeA", "typeB", "xy"]
 KING = ROOT / "examples" / "king.sign"
-CHECKED = [(PAPER, "paper", a) for a in AGENTS] + [(KING, "field", a) for a in ("king", "rook4", "sitter")]
+CAREFUL = ROOT / "tests" / "data" / "careful.sign"  # an agent whose meaning forbids some actions
+CHECKED = [(PAPER, "paper", a) for a in AGENTS] + [(KING, "field", a) for a in ("king", "rook4", "sitter")] \
+    + [(CAREFUL, "paper", "careful")]
 
 
 def make(agent="typeB", **kwargs):
@@ -107,10 +109,28 @@ def test_observation_is_the_table_index_of_the_state(agent):
         world = env.unwrapped.world
         expected = observer.index(world.grid, world.agent)
         assert info["state"] in (expected, expected + observer.arrival_bonus)
-        assert "action_mask" not in info  # no sign of the paper has a meaning for the world yet
+        assert "action_mask" not in info  # the paper's meanings permit every action
         obs, reward, _, _, info = env.step(t % 5)
         food += reward
     assert food > 0
+
+
+def test_action_mask_is_what_the_meaning_permits():
+    env = gymnasium.make(ENV_ID, model=CAREFUL, agent="careful")
+    observer = env.unwrapped.observer
+    names = observer.actions.names
+    obs, info = env.reset(seed=2)
+    forbidden = 0
+    for t in range(600):
+        mask = info["action_mask"]
+        assert mask.dtype == np.int8 and mask.shape == (5,)
+        readings = dict(zip(observer.sensors, observer.readings(info["state"]), strict=True))
+        assert mask[names.index("up")] == (readings["S2"] != "obstacle")
+        assert mask[names.index("left")] == (readings["S5"] != "obstacle")
+        assert mask[names.index("right")] == mask[names.index("down")] == mask[names.index("stay")] == 1
+        forbidden += int(mask.sum() < 5)
+        obs, _, _, _, info = env.step((0, 2, 2, 0, 1, 3)[t % 6])  # drift to the top-left walls
+    assert forbidden > 0
 
 
 def test_the_task_continues_until_truncation():

@@ -23,16 +23,17 @@ from semiotics.worlds.rng import run_seeds  # noqa: E402
 from tests.conftest import PAPER, ROOT  # noqa: E402
 
 KING = ROOT / "examples" / "king.sign"
+CAREFUL = ROOT / "tests" / "data" / "careful.sign"
 
 
-def choose(row, learner, stream, n):
-    """Epsilon-greedy argmax (ties broken at random) or softmax, as eq. 8 and 9."""
+def choose(row, learner, stream, permitted):
+    """Epsilon-greedy argmax (ties broken at random) or softmax, as eq. 8 and 9, among the permitted actions."""
     if learner.epsilon > 0.0 and stream.random() < learner.epsilon:
-        return stream.integer(n)
-    values = [float(v) for v in row]
+        return permitted[stream.integer(len(permitted))]
+    values = [float(row[a]) for a in permitted]
     if learner.policy == "argmax":
         best = max(values)
-        ties = [a for a in range(n) if values[a] == best]
+        ties = [a for a, v in zip(permitted, values, strict=True) if v == best]
         return ties[0] if len(ties) == 1 else ties[stream.integer(len(ties))]
     top = max(values)
     weights = [math.exp((v - top) / learner.temperature) for v in values]
@@ -40,11 +41,17 @@ def choose(row, learner, stream, n):
     for w in weights:  # in order, as the engine adds them (sum() may compensate)
         total += w
     u, acc = stream.random() * total, 0.0
-    for a, w in enumerate(weights):
+    for a, w in zip(permitted, weights, strict=True):
         acc += w
         if u < acc:
             return a
-    return n - 1
+    return permitted[-1]
+
+
+def permitted(info, n):
+    """The actions info's mask permits (every action when there is no mask)."""
+    mask = info.get("action_mask")
+    return list(range(n)) if mask is None else [a for a in range(n) if mask[a]]
 
 
 def learn(env, learner, q, steps, stream_seed):
@@ -56,19 +63,19 @@ def learn(env, learner, q, steps, stream_seed):
     s = info["state"]
     assert s == int(np.ravel_multi_index(tuple(obs), env.observation_space.nvec))
     sarsa = learner.update == "sarsa"
-    a = choose(q[s], learner, stream, n) if sarsa else 0
+    a = choose(q[s], learner, stream, permitted(info, n)) if sarsa else 0
     food = 0
     for _ in range(steps):
         if not sarsa:
-            a = choose(q[s], learner, stream, n)
+            a = choose(q[s], learner, stream, permitted(info, n))
         obs, reward, terminated, truncated, info = env.step(a)
         assert not terminated  # the task is continuing; truncation still bootstraps
         s2 = info["state"]
         if sarsa:
-            a2 = choose(q[s2], learner, stream, n)
+            a2 = choose(q[s2], learner, stream, permitted(info, n))
             value = float(q[s2, a2])
         else:
-            value = max(float(v) for v in q[s2])
+            value = max(float(q[s2, b]) for b in permitted(info, n))
         q[s, a] = q[s, a] + learner.alpha * ((reward + learner.gamma * value) - q[s, a])
         counts[s, a] += 1
         food += int(reward)
@@ -86,6 +93,8 @@ def learn(env, learner, q, steps, stream_seed):
     (PAPER, "paper", "typeA", "greedy", "sarsa"),
     (KING, "field", "king", "greedy", "qlearning"),  # nine king moves
     (KING, "field", "rook4", "greedy", "qlearning"),  # four moves, no stay
+    (CAREFUL, "paper", "careful", "greedy", "qlearning"),  # a meaning that forbids actions in some states
+    (CAREFUL, "paper", "careful", "boltz", "sarsa"),
 ])
 def test_gymnasium_q_learner_reproduces_the_engine_bit_for_bit(path, world, agent, learner_name, update):
     steps, seed = 3000, 8

@@ -12,6 +12,7 @@ from semiotics.worlds.vector_env import ForagingVectorEnv  # noqa: E402
 from tests.conftest import PAPER, ROOT  # noqa: E402
 
 KING = ROOT / "examples" / "king.sign"
+CAREFUL = ROOT / "tests" / "data" / "careful.sign"
 
 
 def make_vec(n, **kwargs):
@@ -28,8 +29,9 @@ def test_make_vec_builds_the_compiled_vector_env():
 
 
 @pytest.mark.parametrize("path, world, agent", [(PAPER, "paper", "typeA"), (PAPER, "paper", "typeB"),
-                                               (PAPER, "paper", "xy"), (KING, "field", "king")],
-                         ids=["typeA", "typeB", "xy", "king"])
+                                               (PAPER, "paper", "xy"), (KING, "field", "king"),
+                                               (CAREFUL, "paper", "careful")],
+                         ids=["typeA", "typeB", "xy", "king", "careful"])
 def test_env_i_follows_a_single_env_seeded_s_plus_i_bit_for_bit(path, world, agent):
     n, seed, limit, steps = 5, 11, 40, 130  # three truncations and autoresets
     envs = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", model=path,
@@ -53,6 +55,9 @@ def test_env_i_follows_a_single_env_seeded_s_plus_i_bit_for_bit(path, world, age
             ended[i] = tr
             assert np.array_equal(obs[i], o) and rewards[i] == r and terminated[i] == te and truncated[i] == tr
             assert info["state"][i] == inf["state"]
+            assert ("action_mask" in info) == ("action_mask" in inf)
+            if "action_mask" in inf:
+                assert np.array_equal(info["action_mask"][i], inf["action_mask"])
             assert np.array_equal(envs._grids[i], env.world.grid)
             assert envs._states[i] == env.stream.state  # the same draws, in the same order
             food += r

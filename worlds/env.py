@@ -79,14 +79,25 @@ def observer_actions(observer: Observer) -> tuple[tuple[int, int], ...]:
 
 
 def action_mask(observer: Observer, state: int) -> np.ndarray | None:
-    """The actions the agent's meaning allows in ``state`` (int8, 1 = allowed).
+    """The actions the agent's meaning permits in ``state`` (int8, 1 = permitted).
 
-    The hook for the meaning of the agent's sign (rules saying when an action
-    can be performed). No sign carries such rules into the world yet, so this
-    returns None and ``info`` holds no ``action_mask``; when the meaning is
-    wired into the observer, this is the one place that reads it.
+    From the ``can``/``cannot`` rules of the agent sign's meaning
+    (:mod:`semiotics.network.meaning`); None when the meaning says nothing of
+    actions (every action is permitted everywhere), and ``info`` then holds no
+    ``action_mask``. The env does not enforce it: a forbidden action still
+    moves the agent, as the mask is what the agent knows, not the world.
+
+    Examples
+    --------
+    >>> from semiotics import load
+    >>> from semiotics.logic.inference import evaluate
+    >>> model = load("examples/paper.sign")
+    >>> print(action_mask(build_observer(evaluate(model), "typeB", model.world("paper")), 0))
+    None
     """
-    return None
+    if observer.allowed is None:
+        return None
+    return observer.allowed[state].astype(np.int8)
 
 
 def stream_seed(np_random: np.random.Generator) -> int:
@@ -170,7 +181,9 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
     -----
     The observation is the tuple of readings in percept order (reading
     indexes into each sensor's alphabet); ``info["state"]`` is its index in the
-    agent's table (rows of ``q.reshape(n_states, n_actions)``). The reward is 1
+    agent's table (rows of ``q.reshape(n_states, n_actions)``), and
+    ``info["action_mask"]`` the actions the agent's meaning permits there
+    (:func:`action_mask`; absent when it permits every action everywhere). The reward is 1
     on arriving on food, else 0. ``reset(seed=...)`` seeds ``np_random``,
     which seeds the project's counter-based stream; that stream generates the
     world and re-creates food. ``reset(options={"stream_seed": s})`` starts
@@ -211,6 +224,7 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
                        for k, o in enumerate(obs.offsets)]
         self._pw, self._margin, self._height = obs.layout.padded_width, obs.layout.margin, obs.layout.height
         self._readings = _readings_table(obs)
+        self._masks = None if obs.allowed is None else obs.allowed.astype(np.int8)
         self.world: ForagingWorld | None = None
         self.steps = 0
         self.state = 0
@@ -241,11 +255,9 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
         return np.array(np.unravel_index(state, self.observer.shape), dtype=np.int64)
 
     def _info(self, state: int) -> dict[str, Any]:
-        info: dict[str, Any] = {"state": state}
-        mask = action_mask(self.observer, state)
-        if mask is not None:
-            info["action_mask"] = mask
-        return info
+        if self._masks is None:  # the meaning permits every action: no mask (see action_mask)
+            return {"state": state}
+        return {"state": state, "action_mask": self._masks[state].copy()}
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:

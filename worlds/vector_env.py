@@ -109,7 +109,9 @@ class ForagingVectorEnv(VectorEnv):
 
     Takes the keyword arguments of :class:`~semiotics.worlds.env.ForagingEnv`
     and ``num_envs``; ``max_episode_steps`` None means the registered
-    episode length (1000): a vector env always truncates by itself. ``info["state"]`` holds each env's table index.
+    episode length (1000): a vector env always truncates by itself.
+    ``info["state"]`` holds each env's table index and, when the agent's
+    meaning constrains its actions, ``info["action_mask"]`` one row per env.
 
     Examples
     --------
@@ -156,6 +158,7 @@ class ForagingVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] | None = None
         self._moves = obs.flat_moves()
         self._sensing = obs.sensing()
+        self._masks = None if obs.allowed is None else obs.allowed.astype(np.int8)
         self._strides = obs.strides.astype(np.int64)
         self._sizes = np.array(obs.shape, dtype=np.int64)
 
@@ -177,7 +180,10 @@ class ForagingVectorEnv(VectorEnv):
         return (self._index[:, None] // self._strides[None, :]) % self._sizes[None, :]
 
     def _info(self) -> dict[str, Any]:
-        return {"state": self._index.copy(), "_state": self._every}
+        if self._masks is None:
+            return {"state": self._index.copy(), "_state": self._every}
+        return {"state": self._index.copy(), "_state": self._every,
+                "action_mask": self._masks[self._index], "_action_mask": self._every}
 
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
