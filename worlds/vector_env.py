@@ -3,15 +3,16 @@
 ``gymnasium.make_vec("semiotics/Foraging-v0", num_envs=N,
 vectorization_mode="vector_entry_point", model=..., agent=...)`` builds a
 :class:`ForagingVectorEnv`. Its N worlds live in numpy arrays and one compiled
-kernel (numba) steps them all and computes their observations; only world
-generation (once per episode) runs in Python, with the same code as the single
-environment.
+kernel (numba, :func:`step_batch`, built on the world's compiled step and
+observation in :mod:`semiotics.worlds.kernels`) steps them all and computes
+their observations; only world generation (once per episode) runs in Python,
+with the same code as the single environment.
 
 Env ``i`` of a vector env reset with seed ``s`` follows exactly the trajectory
 of a :class:`~semiotics.worlds.env.ForagingEnv` reset with seed ``s + i``
 (Gymnasium's convention for vector seeds): the same ``np_random``, the same
-counter-based stream (the splitmix64 arithmetic of :mod:`semiotics.worlds.rng`),
-the same draws in the same order. Episodes end by truncation only; the next
+counter-based stream (splitmix64, :mod:`semiotics.worlds.rng` and its compiled
+twin), the same draws in the same order. Episodes end by truncation only; the next
 ``step`` resets the env that ended (Gymnasium's next-step autoreset: that
 step's action is ignored and it returns the first observation of the new world
 with reward 0).
