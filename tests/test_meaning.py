@@ -258,3 +258,19 @@ def test_the_meaning_command(capsys):
     assert "cannot(stay)" in out and "fewest permitted actions: 1 of 5" in out
     assert main(["meaning", str(MEANING), "--agent", "carefulB", "--state", "@,#,0,#"]) == 1
     assert "has 5 readings" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "examples").glob("*.sign")), ids=lambda p: p.name)
+def test_every_example_agent_s_meaning_equals_the_brute_force(path):
+    from semiotics.network.meaning import brute_force_states, meaning_rules
+
+    model = load(path)
+    interpretation = evaluate(model)
+    for sign in model.signs_of_kind("agent"):
+        if not meaning_rules(interpretation, sign.name):
+            continue
+        meaning = agent_meaning(interpretation, sign.name)
+        for index in brute_force_states(meaning, limit=120):
+            single = evaluate(model, clauses=meaning.rules, facts=meaning.state_facts(index), provenance=False)
+            want = sorted(str(f) for p in meaning.relations for f in _facts(single, p))
+            assert want == [str(a) for a in meaning.atoms(index)], (sign.name, meaning.labels(index))
