@@ -274,3 +274,12 @@ def test_every_example_agent_s_meaning_equals_the_brute_force(path):
             single = evaluate(model, clauses=meaning.rules, facts=meaning.state_facts(index), provenance=False)
             want = sorted(str(f) for p in meaning.relations for f in _facts(single, p))
             assert want == [str(a) for a in meaning.atoms(index)], (sign.name, meaning.labels(index))
+
+
+def test_a_meaning_over_too_many_states_is_refused_before_allocating():
+    cells = [(dx, dy) for dy in range(-3, 4) for dx in range(-3, 4) if (dx, dy) != (0, 0)][:16]
+    sensors = " ".join(f"sign W{i} {{ percept cell({dx}, {dy}) }}" for i, (dx, dy) in enumerate(cells))
+    names = ", ".join(f"W{i}" for i in range(len(cells)))
+    text = BASE + sensors + f"\nsign big {{ percept {names}  meaning {{ p :- observes(W0, food). }} }}\n"
+    with pytest.raises(SemioticsError, match="43,046,721 states; the limit is 5,000,000"):
+        agent_meaning(evaluate(load(text)), "big")

@@ -224,8 +224,10 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec,
 
 
 def _allowed(interpretation: Interpretation, agent: str, world: WorldSpec) -> np.ndarray | None:
-    from semiotics.network.meaning import agent_meaning, check_permits
+    from semiotics.network.meaning import agent_meaning, check_permits, meaning_rules
 
+    if not meaning_rules(interpretation, agent):
+        return None
     found = agent_meaning(interpretation, agent, world)
     if not found.constrains:
         return None

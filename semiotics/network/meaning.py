@@ -45,6 +45,9 @@ __all__ = ["Meaning", "agent_meaning", "meaning_rules", "check_permits", "undefi
 STATE_PREDICATES = {"observes": 2, "at": 2}
 #: Predicates with a fixed role in the mask.
 ROLES = ("can", "cannot")
+#: The most states a meaning is evaluated over (one byte per state and ground
+#: atom is kept); an agent with more is refused before anything is allocated.
+MAX_STATES = 5_000_000
 
 Key = tuple[Any, ...]
 Relation = dict[Key, np.ndarray]
@@ -380,6 +383,14 @@ def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec |
     rules = meaning_rules(interpretation, agent)
     heads = _check_predicates(rules, interpretation, agent)
     program = compile_program(rules)  # safety and stratification, positioned
+    size = math.prod(a.size for a in axes)
+    if rules and size > MAX_STATES:
+        raise ConfigurationError(
+            f"the meaning of '{agent}' would be evaluated over {size:,} states; the limit is {MAX_STATES:,}",
+            rules[0].position or sign.position,
+            "give the agent fewer sensors or smaller alphabets (vocabulary facts)")
+    if not rules:  # nothing to evaluate: no state arrays are built
+        return Meaning(agent, axes, actions, {}, rules, interpretation)
     relations = _state_relations(interpretation, sign, axes)
     for name in heads:
         relations[name] = {}
