@@ -105,6 +105,14 @@ def _choose(q: np.ndarray, r: int, s: int, kind: int, epsilon: float, temperatur
                     return a
                 k -= 1
         return n - 1
+    if n == 5:  # the paper's actions: a constant count lets the compiler unroll the loops
+        return _softmax(q, r, s, 5, temperature, streams, weights)
+    return _softmax(q, r, s, n, temperature, streams, weights)
+
+
+@njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
+def _softmax(q: np.ndarray, r: int, s: int, n: int, temperature: float, streams: np.ndarray,
+             weights: np.ndarray) -> int:
     top = q[r, s, 0]
     for a in range(1, n):
         if q[r, s, a] > top:
