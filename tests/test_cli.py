@@ -23,7 +23,7 @@ def test_check_prints_a_summary_per_file(capsys):
     assert code == 0 and err == ""
     assert out == (f"{PAPER}: ok: 16 signs, 9 sensors, 3 agents, 76 facts, 1 rules, 2 queries, "
                    "1 worlds, 2 learners, 5 experiments\n"
-                   "  meaning of typeA: 6561 states; derives avoid (1 atoms); fewest permitted actions 5 of 5 "
+                   "  meaning of typeA: 6561 states; derives avoid (1 atom); fewest permitted actions 5 of 5 "
                    "(e.g. @,F,F,F,F,F,F,F,F)\n")
 
 

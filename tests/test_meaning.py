@@ -116,7 +116,7 @@ def test_bad_meaning_rules_are_positioned_errors_of_check(rule, message, tmp_pat
 def test_check_summarises_each_meaning(capsys):
     assert main(["check", str(MEANING)]) == 0
     out = capsys.readouterr().out
-    assert "meaning of carefulB: 81 states; derives cannot (5 atoms), food_near (1 atoms); " \
+    assert "meaning of carefulB: 81 states; derives cannot (5 atoms), food_near (1 atom); " \
            "fewest permitted actions 1 of 5" in out
 
 
@@ -283,3 +283,10 @@ def test_a_meaning_over_too_many_states_is_refused_before_allocating():
     text = BASE + sensors + f"\nsign big {{ percept {names}  meaning {{ p :- observes(W0, food). }} }}\n"
     with pytest.raises(SemioticsError, match="43,046,721 states; the limit is 5,000,000"):
         agent_meaning(evaluate(load(text)), "big")
+
+
+def test_can_or_cannot_of_something_that_is_no_action_is_an_error():
+    text = BASE + "sign b { percept S1, S2, S3, S4, S5\n  meaning { can(nowhere) :- observes(S2, food). } }\n"
+    with pytest.raises(LogicError, match="can\\(nowhere\\): 'nowhere' is not an action of 'b'") as err:
+        agent_meaning(evaluate(load(text, name="c.sign")), "b")
+    assert str(err.value.position) == "c.sign:8:13"

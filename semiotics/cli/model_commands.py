@@ -63,7 +63,8 @@ def _meanings(interpretation: Any) -> list[str]:
         check_permits(meaning)
         permitted = meaning.permitted().reshape(-1)
         fewest = int(permitted.min())
-        derived = ", ".join(f"{p} ({len(rel)} atoms)" for p, rel in meaning.relations.items()) or "nothing"
+        derived = ", ".join(f"{p} ({len(rel)} atom{'' if len(rel) == 1 else 's'})"
+                            for p, rel in meaning.relations.items()) or "nothing"
         lines.append(f"  meaning of {sign.name}: {meaning.n_states} states; derives {derived}; fewest permitted "
                      f"actions {fewest} of {len(meaning.actions)} (e.g. {meaning.labels(int(permitted.argmin()))})\n")
     return lines

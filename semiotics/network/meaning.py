@@ -413,6 +413,12 @@ def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec |
                         old |= states
                         changed = True
     derived = {name: relations[name] for name in sorted(heads)}
+    for role in ROLES:
+        unknown = sorted({str(key[0]) for key in derived.get(role, {}) if len(key) != 1 or str(key[0]) not in actions.names})
+        if unknown:
+            rule = next(r for r in rules if r.head.predicate == role)
+            raise LogicError(f"{role}({unknown[0]}): '{unknown[0]}' is not an action of '{agent}'",
+                             rule.head.position or rule.position, "its actions: " + ", ".join(actions.names))
     return Meaning(agent, axes, actions, derived, rules, interpretation)
 
 
