@@ -8,6 +8,8 @@ with the place, the source line, a caret and what was expected, in words.
 from __future__ import annotations
 
 import functools
+import math
+import sys
 import threading
 from collections.abc import Iterator
 from importlib import resources
@@ -18,8 +20,9 @@ from lark.exceptions import VisitError
 
 from semiotics.errors import SemioticsError, SignSyntaxError
 from semiotics.grammar import syntax as ast
+from semiotics.limits import INT64_MAX, INT64_MIN, current_limits, how_to_raise
 
-__all__ = ["parse", "TERMINAL_WORDS"]
+__all__ = ["parse", "parse_lone_atom", "TERMINAL_WORDS"]
 
 #: How each terminal is named in messages.
 TERMINAL_WORDS: dict[str, str] = {
@@ -86,9 +89,23 @@ class _Separators:
         in_block = False
         pending_kind = 0  # 1 after BLOCK_KIND, 2 after its NAME
         parens = 0
+        depth, max_depth = 0, current_limits().max_nesting
         last_emitted: str | None = None
         for tok in stream:
             kind = tok.type
+            # Values nest (calls in settings); a bound on the depth keeps every
+            # later walk over them (printing, comparing) far from Python's recursion limit.
+            if kind == "LPAR":
+                depth += 1
+                if depth > max_depth:
+                    source = _BUILDER.source
+                    raise SignSyntaxError(
+                        f"parentheses nested more than {max_depth} deep",
+                        ast.Position(source.file, tok.line or 0, tok.column or 0, source),
+                        how_to_raise("max_nesting"),
+                    )
+            elif kind == "RPAR":
+                depth = max(depth - 1, 0)
             if not in_block:
                 if kind == "NEWLINE":
                     continue
@@ -167,15 +184,38 @@ class _ToSyntax(Transformer[Token, Any]):
         tok = children[0]
         return ast.Var(str(tok)[1:], self._pos(tok))
 
+    def integer(self, tok: Token) -> int:
+        """An integer literal, refused unless it fits in 64 bits."""
+        digits = str(tok).lstrip("+-").lstrip("0")
+        value = int(tok) if len(digits) <= 19 else None  # int() of huge texts is slow, then refused
+        if value is None or not INT64_MIN <= value <= INT64_MAX:
+            shown = str(tok) if len(str(tok)) <= 30 else f"{str(tok)[:12]}...({len(digits)} digits)"
+            raise SignSyntaxError(
+                f"integer {shown} is out of range", self._pos(tok),
+                f"integers must fit in 64 bits ({INT64_MIN} to {INT64_MAX})",
+            )
+        return value
+
+    def number(self, tok: Token) -> float:
+        """A float literal, refused when it is too large to be finite."""
+        value = float(tok)
+        if not math.isfinite(value):
+            shown = str(tok) if len(str(tok)) <= 30 else str(tok)[:30] + "..."
+            raise SignSyntaxError(
+                f"number {shown} is out of range", self._pos(tok),
+                f"numbers must be finite (at most {sys.float_info.max:.6g} in magnitude)",
+            )
+        return value
+
     def const(self, children: list[Token]) -> ast.Const:
         tok = children[0]
         value: ast.Value
         if tok.type == "STRING":
             value = ast.Text(_unescape(tok, self.source))
         elif tok.type == "INT":
-            value = int(tok)
+            value = self.integer(tok)
         elif tok.type == "FLOAT":
-            value = float(tok)
+            value = self.number(tok)
         else:
             value = str(tok)
         return ast.Const(value, self._pos(tok))
@@ -217,7 +257,7 @@ class _ToSyntax(Transformer[Token, Any]):
 
     def cell_percept(self, children: list[Token]) -> ast.CellPercept:
         ints = [c for c in children if c.type == "INT"]
-        return ast.CellPercept(int(ints[0]), int(ints[1]), self._pos(children[0]))
+        return ast.CellPercept(self.integer(ints[0]), self.integer(ints[1]), self._pos(children[0]))
 
     def position_percept(self, children: list[Token]) -> ast.PositionPercept:
         return ast.PositionPercept(self._pos(children[0]))
@@ -237,7 +277,7 @@ class _ToSyntax(Transformer[Token, Any]):
     def action_field(self, children: list[Token]) -> tuple[str, Any, ast.Position]:
         kind = str(children[1])
         ints = [c for c in children if c.type == "INT"]
-        field = ast.ActionField(kind, int(ints[0]), int(ints[1]), self._pos(children[1]))
+        field = ast.ActionField(kind, self.integer(ints[0]), self.integer(ints[1]), self._pos(children[1]))
         return ("action", field, self._pos(children[0]))
 
     def sign_decl(self, children: list[Any]) -> ast.SignDecl:
@@ -307,6 +347,9 @@ class _ToSyntax(Transformer[Token, Any]):
     def start(self, children: list[Any]) -> tuple[Any, ...]:
         return tuple(children)
 
+    def lone_atom(self, children: list[Any]) -> ast.Atom:
+        return cast(ast.Atom, children[0])
+
 
 def _expected_words(expected: set[str]) -> str:
     names = set(expected)
@@ -357,6 +400,7 @@ def _parser() -> Lark:
         propagate_positions=True,
         strict=True,
         maybe_placeholders=True,
+        start=["start", "lone_atom"],
         postlex=_Separators(),
         transformer=_BUILDER,
     )
@@ -443,16 +487,33 @@ def parse(text: str, file: str = "<string>") -> ast.Program:
              ^
     expected a name
     """
+    statements = cast("tuple[ast.Statement, ...]", _run(text, file, "start"))
+    return ast.Program(file, statements)
+
+
+def parse_lone_atom(text: str, file: str = "<query>") -> ast.Atom:
+    """Parse one atom on its own, such as ``sign(?x)`` (no final dot).
+
+    Keywords are names here: an atom may use any predicate, ``sign`` included.
+
+    Examples
+    --------
+    >>> str(parse_lone_atom("sign(?x)"))
+    'sign(?x)'
+    """
+    return cast(ast.Atom, _run(text, file, "lone_atom"))
+
+
+def _run(text: str, file: str, start: str) -> Any:
     source = ast.Source(file, text)
     parser = _parser()
     try:
         with _LOCK:
             _BUILDER.source = source
-            statements = cast("tuple[ast.Statement, ...]", parser.parse(text))
+            return parser.parse(text, start=start)
     except UnexpectedInput as err:
         raise _syntax_error(err, source) from None
     except VisitError as err:
         if isinstance(err.orig_exc, SemioticsError):
             raise err.orig_exc from None
         raise
-    return ast.Program(file, statements)

@@ -67,9 +67,9 @@ class SemioticsError(Exception):
         lines = [f"{pos}: error: {self.message}"]
         source_line = pos.source_line()
         if source_line is not None:
-            shown = source_line.expandtabs(1).rstrip("\n")
+            shown, caret = _excerpt(source_line.expandtabs(1).rstrip("\n"), max(pos.column - 1, 0))
             lines.append(f"    {shown}")
-            lines.append("    " + " " * max(pos.column - 1, 0) + "^")
+            lines.append("    " + " " * caret + "^")
         if self.hint:
             lines.append(self.hint)
         return "\n".join(lines)
@@ -80,6 +80,20 @@ class SemioticsError(Exception):
         if pos is None:
             return ("\uffff", 0, 0)
         return (pos.file, pos.line, pos.column)
+
+
+_EXCERPT = 100  # characters of a long source line shown either side of the column
+
+
+def _excerpt(line: str, column: int) -> tuple[str, int]:
+    """The part of ``line`` around ``column`` (0-based), and the caret's place in it."""
+    if len(line) <= 2 * _EXCERPT:
+        return line, column
+    start = max(column - _EXCERPT, 0)
+    end = min(column + _EXCERPT, len(line))
+    head = "..." if start > 0 else ""
+    tail = "..." if end < len(line) else ""
+    return head + line[start:end] + tail, column - start + len(head)
 
 
 class SignSyntaxError(SemioticsError):

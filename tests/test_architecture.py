@@ -16,7 +16,7 @@ from tests.test_doctests import MODULES
 #: Stages in data-flow order: a module may import from its own stage or a lower one.
 LAYERS = {
     "semiotics.errors": 0, "semiotics.positions": 0, "semiotics.files": 0, "semiotics.version": 0,
-    "semiotics.figures": 0,
+    "semiotics.figures": 0, "semiotics.limits": 0,
     "semiotics.grammar": 1,
     "semiotics.model": 2,
     "semiotics.logic": 3,

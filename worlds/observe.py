@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from semiotics.errors import LogicError
+from semiotics.limits import check_table_entries
+from semiotics.model.settings import check_limit
 from semiotics.model.specs import WorldSpec
 from semiotics.network.actions import Actions, agent_actions
 from semiotics.worlds.grid import Layout, make_layout
@@ -215,8 +217,10 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec,
                     sign.sensor_position(sensor),
                     f"it reads {', '.join(axis.alphabet)}; add reads({sensor}, {roles[code]}) or change the world's signs",
                 )
-    offsets = np.array([dy * layout.padded_width + dx for dx, dy in cells], dtype=np.int64)
     shape = [len(a) for _, a in sensor_axes]
+    check_table_entries(agent, (*shape, 5), sign.position)  # before any array of that size
+    check_limit(f"cells of world {world.name} with the border and the sensors' reach", layout.padded_width * layout.padded_height, "max_grid_cells", world.position)
+    offsets = np.array([dy * layout.padded_width + dx for dx, dy in cells], dtype=np.int64)
     strides = np.array([math.prod(shape[k + 1:]) for k in range(len(shape))], dtype=np.int64)
     arrival = sum(int(strides[k]) * delta for k, delta in centre_axes)
     return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False, arrival, actions, world,

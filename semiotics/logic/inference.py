@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from importlib import resources
 from typing import TYPE_CHECKING, Any
 
-from semiotics.errors import SemioticsError, SignSyntaxError
-from semiotics.grammar.parser import parse
+from semiotics.errors import SemioticsError
+from semiotics.grammar.parser import parse, parse_lone_atom
 from semiotics.grammar.syntax import Atom, Clause, Comparison, Const, Negation, Text, Var, format_value
 from semiotics.logic.datalog import (
     Database,
@@ -55,10 +55,7 @@ def parse_atom(text: str) -> Atom:
     if source.startswith("query "):
         source = source[len("query "):]
     source = source.rstrip(".").rstrip()
-    program = parse(source + ".", "<query>")
-    if len(program.statements) != 1 or not isinstance(program.statements[0], Clause) or program.statements[0].body:
-        raise SignSyntaxError(f"expected one atom such as p(a, ?x), not {text!r}")
-    return program.statements[0].head
+    return parse_lone_atom(source, "<query>")
 
 
 def _sort_key(value: Any) -> tuple[int, Any]:

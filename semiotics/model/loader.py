@@ -7,7 +7,8 @@ stands for, and checks every reference, reporting all problems at once.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+import stat
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from semiotics.errors import (
@@ -18,6 +19,7 @@ from semiotics.errors import (
     SignReferenceError,
 )
 from semiotics.grammar.parser import parse
+from semiotics.limits import current_limits, how_to_raise
 from semiotics.grammar.syntax import (
     Block,
     CellPercept,
@@ -39,19 +41,104 @@ from semiotics.model.settings import (
 )
 from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
 
-__all__ = ["read_statements", "build_model_parts", "sign_facts", "raise_collected"]
+__all__ = ["read_statements", "read_source", "build_model_parts", "sign_facts", "raise_collected"]
 
 
 def _where(pos: Position | None) -> str:
     return str(pos) if pos is not None else "an earlier statement"
 
 
+def read_source(path: Path, shown: str, position: Position | None = None) -> str:
+    """Read one ``.sign`` text defensively: a regular file, within the size limit, UTF-8.
+
+    Devices, FIFOs and folders are refused before anything is read (``/dev/zero``
+    would never end); at most the limit plus one byte is read, whatever the file
+    claims its size is (files under ``/proc`` claim 0).
+
+    Raises
+    ------
+    SignReferenceError
+        For a missing file or one that is not a regular file.
+    ConfigurationError
+        For a file larger than the limit ``max_file_bytes``.
+    SemioticsError
+        For a file that cannot be read or is not UTF-8 text.
+    """
+    limit = current_limits().max_file_bytes
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise SignReferenceError(f"{shown}: no such file", position) from None
+    except OSError as err:
+        raise SemioticsError(f"{shown}: cannot read: {err.strerror or err}", position) from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+        raise SignReferenceError(f"{shown}: cannot read {kind}", position, "give a .sign text file")
+    try:
+        with path.open("rb") as handle:
+            data = handle.read(limit + 1)
+    except OSError as err:
+        raise SemioticsError(f"{shown}: cannot read: {err.strerror or err}", position) from None
+    if len(data) > limit:
+        raise ConfigurationError(
+            f"{shown} is larger than the limit of {limit} bytes for a .sign file", position,
+            how_to_raise("max_file_bytes"),
+        )
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SemioticsError(
+            f"{shown}: not UTF-8 text (byte {err.start} cannot be decoded)", position
+        ) from None
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return path == folder or folder in path.parents
+
+
+def _include_target(statement: Include, here: Path, folders: tuple[Path, ...]) -> Path:
+    """Where an include points: a ``.sign`` file in the including file's folder
+    tree, or under one of the ``--include-path`` folders."""
+    relative = Path(statement.path)
+    candidates = [(here / relative).resolve()]
+    if not relative.is_absolute():
+        candidates += [(folder / relative).resolve() for folder in folders]
+    allowed = [c for c in candidates if _inside(c, here) or any(_inside(c, f) for f in folders)]
+    if not allowed:
+        raise SignReferenceError(
+            f"cannot include '{statement.path}': it lies outside {here} (the including file's folder)",
+            statement.position,
+            "an include names a .sign file in the including file's folder or below; "
+            "name other folders with --include-path DIR",
+        )
+    target = next((c for c in allowed if c.exists()), allowed[0])
+    if target.suffix != ".sign":
+        raise SignReferenceError(
+            f"cannot include '{statement.path}': only .sign files can be included", statement.position
+        )
+    if not target.exists():
+        raise SignReferenceError(
+            f"cannot include '{statement.path}': no such file ({target})", statement.position
+        )
+    return target
+
+
 def read_statements(
-    text: str, file: str, base: Path | None = None, stack: tuple[Path, ...] = ()
+    text: str,
+    file: str,
+    base: Path | None = None,
+    stack: tuple[Path, ...] = (),
+    include_path: tuple[str | os.PathLike[str], ...] | None = None,
 ) -> tuple[list[Statement], list[str]]:
     """Parse ``text`` and splice in every included file, in order.
 
-    ``stack`` holds the files being read (the outermost first), to find cycles.
+    Each file is read once: a file already included is not included again (a
+    diamond of includes reads each file once). Includes are followed with an
+    explicit stack, never by recursion, within the limits ``max_include_depth``
+    and ``max_includes``. ``stack`` holds the file ``text`` came from, if any;
+    ``include_path`` the folders outside the including file's folder that
+    includes may name (default: those of the limits in force).
+
     Returns the statements and the files read (the first one included).
 
     Raises
@@ -59,39 +146,55 @@ def read_statements(
     SignSyntaxError
         For the first syntax error of any file.
     SignReferenceError
-        For a missing include file or an include cycle.
+        For a missing include file, one outside the allowed folders, not a
+        ``.sign`` file, or an include cycle.
+    ConfigurationError
+        For an include chain or count beyond the limits.
     """
-    program = parse(text, file)
+    limits = current_limits()
+    folders = tuple(Path(f).resolve() for f in (limits.include_path if include_path is None else include_path))
+    here = (base if base is not None else Path.cwd()).resolve()
     statements: list[Statement] = []
     files = [file]
-    here = base if base is not None else Path.cwd()
-    for statement in program.statements:
+    read_once: set[Path] = set()
+    # One frame per file being read: its remaining statements, its folder, the chain of files to it.
+    frames: list[tuple[Iterator[Statement], Path, tuple[Path, ...]]] = [
+        (iter(parse(text, file).statements), here, stack)
+    ]
+    while frames:
+        pending, folder, chain = frames[-1]
+        statement = next(pending, None)
+        if statement is None:
+            frames.pop()
+            if chain:
+                read_once.add(chain[-1])
+            continue
         if not isinstance(statement, Include):
             statements.append(statement)
             continue
-        target = (here / statement.path).resolve()
-        if target in stack:
-            chain = " -> ".join(p.name for p in (*stack, target))
+        target = _include_target(statement, folder, folders)
+        if target in chain:
+            names = " -> ".join(p.name for p in (*chain, target))
             raise SignReferenceError(
-                f"include cycle: {chain}", statement.position, "remove one of these includes"
+                f"include cycle: {names}", statement.position, "remove one of these includes"
             )
-        if not target.is_file():
-            raise SignReferenceError(
-                f"cannot include '{statement.path}': no such file ({target})",
-                statement.position,
+        if target in read_once:
+            continue
+        if len(chain) >= limits.max_include_depth:
+            raise ConfigurationError(
+                f"includes nested more than {limits.max_include_depth} deep", statement.position,
+                how_to_raise("max_include_depth"),
             )
-        try:
-            included_text = target.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as err:
-            raise SignReferenceError(
-                f"cannot read '{statement.path}': {err}", statement.position
-            ) from None
+        if len(files) >= limits.max_includes:
+            raise ConfigurationError(
+                f"more than {limits.max_includes} files included", statement.position,
+                how_to_raise("max_includes"),
+            )
         shown = os.path.relpath(target) if not os.path.isabs(statement.path) else str(target)
-        sub, sub_files = read_statements(
-            included_text, shown, target.parent, (*stack, target)
-        )
-        statements.extend(sub)
-        files.extend(sub_files)
+        included = read_source(target, shown, statement.position)
+        files.append(shown)
+        read_once.add(target)  # a later include of it (not a cycle) adds nothing
+        frames.append((iter(parse(included, shown).statements), target.parent, (*chain, target)))
     return statements, files
 
 
@@ -116,6 +219,16 @@ def _sign_from_decl(decl: SignDecl, errors: list[SemioticsError]) -> Sign:
     if cells:
         kind = "sensor"
         cell = (cells[0].dx, cells[0].dy)
+        reach = current_limits().max_offset
+        if max(abs(cell[0]), abs(cell[1])) > reach:
+            errors.append(
+                ConfigurationError(
+                    f"sensor '{decl.name}' looks {max(abs(cell[0]), abs(cell[1]))} cells away, "
+                    f"beyond the limit max_offset = {reach}",
+                    cells[0].position,
+                    how_to_raise("max_offset"),
+                )
+            )
         if len(cells) > 1:
             errors.append(
                 ConfigurationError(f"sensor '{decl.name}' has two cells", cells[1].position)
@@ -179,6 +292,14 @@ def _sign_from_decl(decl: SignDecl, errors: list[SemioticsError]) -> Sign:
             )
         kind = "action"
         move = (action.dx, action.dy)
+        if max(abs(action.dx), abs(action.dy)) > current_limits().max_offset:
+            errors.append(
+                ConfigurationError(
+                    f"action '{decl.name}' moves beyond the limit max_offset = {current_limits().max_offset}",
+                    action.position,
+                    how_to_raise("max_offset"),
+                )
+            )
     return Sign(
         decl.name,
         kind,

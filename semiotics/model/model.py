@@ -8,9 +8,9 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-from semiotics.errors import SemioticsError, SignReferenceError
+from semiotics.errors import SignReferenceError
 from semiotics.grammar.syntax import Clause, Query
-from semiotics.model.loader import build_model_parts, read_statements
+from semiotics.model.loader import build_model_parts, read_source, read_statements
 from semiotics.model.settings import did_you_mean
 from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
 
@@ -166,15 +166,9 @@ def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Mo
     """
     if isinstance(path_or_text, os.PathLike) or _looks_like_path(str(path_or_text)):
         path = Path(path_or_text)
-        shown = os.fspath(path_or_text)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise SignReferenceError(f"{shown}: no such file") from None
-        except (OSError, UnicodeDecodeError) as err:
-            raise SemioticsError(f"{shown}: cannot read: {err}") from None
+        text = read_source(path, os.fspath(path_or_text))
         statements, files = read_statements(
-            text, shown, path.resolve().parent, (path.resolve(),)
+            text, os.fspath(path_or_text), path.resolve().parent, (path.resolve(),)
         )
     else:
         statements, files = read_statements(str(path_or_text), name or "<string>")

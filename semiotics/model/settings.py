@@ -14,6 +14,7 @@ from typing import Any
 from semiotics.errors import ConfigurationError, SemioticsError
 from semiotics.grammar.syntax import Block, Call, Const, Setting, SettingValue, Text, Word
 from semiotics.model.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, WorldSpec
+from semiotics.limits import FLOAT_LIMIT, current_limits, how_to_raise
 from semiotics.positions import Position
 
 __all__ = [
@@ -24,6 +25,8 @@ __all__ = [
     "LEARNER_SETTINGS",
     "EXPERIMENT_SETTINGS",
     "closest",
+    "check_limit",
+    "check_episodes",
 ]
 
 
@@ -120,14 +123,35 @@ def _in_range(setting: Setting, low: float, high: float, *, open_low: bool = Fal
     return value
 
 
-def _positive(setting: Setting) -> int:
+def _positive(setting: Setting, limit: str | None = None) -> int:
     _arity(setting, 1, "a positive integer")
     value = _integer(setting)
     if value <= 0:
         raise ConfigurationError(
             f"'{setting.key}' must be positive, not {value}", _pos(setting.values[0])
         )
+    if limit is not None:
+        check_limit(setting.key, value, limit, _pos(setting.values[0]))
     return value
+
+
+def check_limit(what: str, value: int, limit: str, position: Position | None = None) -> None:
+    """Raise when ``value`` is above the limit called ``limit`` (see :mod:`semiotics.limits`).
+
+    Examples
+    --------
+    >>> check_limit("runs", 10, "max_runs")
+    >>> check_limit("runs", 10**9, "max_runs")
+    Traceback (most recent call last):
+    ...
+    semiotics.errors.ConfigurationError: error: 'runs' 1000000000 is above the limit max_runs = 100000
+    raise the limit with SEMIOTICS_MAX_RUNS=N
+    """
+    bound = getattr(current_limits(), limit)
+    if value > bound:
+        raise ConfigurationError(
+            f"'{what}' {value} is above the limit {limit} = {bound}", position, how_to_raise(limit)
+        )
 
 
 def _non_negative(setting: Setting) -> int:
@@ -157,6 +181,8 @@ def _size(setting: Setting) -> dict[str, Any]:
     for value, item in ((width, values[0]), (height, values[2])):
         if value <= 0:
             raise ConfigurationError(f"the world size must be positive, not {value}", _pos(item))
+    # The border adds a ring of cells; the sensors' reach is checked with the agents.
+    check_limit("size", (width + 2) * (height + 2), "max_grid_cells", setting.position)
     return {"width": width, "height": height}
 
 
@@ -183,6 +209,11 @@ def _init(setting: Setting) -> dict[str, Any]:
         for arg in value.args:
             if not (isinstance(arg, Const) and isinstance(arg.value, (int, float))):
                 raise ConfigurationError(f"'{value.function}' takes numbers, not {arg}", _pos(arg))
+            if abs(arg.value) > FLOAT_LIMIT:
+                # Larger values overflow in the updates and averages of the tables.
+                raise ConfigurationError(
+                    f"'{value.function}' takes values within +-{FLOAT_LIMIT:g}, not {arg.value:g}", _pos(arg)
+                )
             numbers.append(float(arg.value))
         if value.function == "uniform":
             if len(numbers) != 2:
@@ -244,6 +275,7 @@ def _sources(setting: Setting) -> dict[str, Any]:
         k = _integer(setting, 1)
         if k <= 0:
             raise ConfigurationError(f"'aggregate' needs K >= 1, not {k}", _pos(setting.values[1]))
+        check_limit("aggregate", k, "max_runs", _pos(setting.values[1]))
         return {"sources": "aggregate", "aggregate": k}
     raise ConfigurationError(
         f"'sources' must be {usage}, not '{word}'",
@@ -258,8 +290,8 @@ EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "target": lambda s: {"target": _arm(s)},
     "compare": lambda s: {"compare": _arm(s)},
     "transfer": lambda s: {"transfer": _choice(s, ("average", "weighted"))},
-    "steps": lambda s: {"steps": _positive(s)},
-    "runs": lambda s: {"runs": _positive(s)},
+    "steps": lambda s: {"steps": _positive(s, "max_steps")},
+    "runs": lambda s: {"runs": _positive(s, "max_runs")},
     "episode": lambda s: {"episode": _positive(s)},
     "seed": lambda s: {"seed": _non_negative(s)},
     "sources": _sources,
@@ -352,4 +384,20 @@ def experiment_from_block(
         return None
     if "compare" in values:
         values["compare"] = tuple(values["compare"])
-    return ExperimentSpec(block.name, position=block.position, **values)
+    spec = ExperimentSpec(block.name, position=block.position, **values)
+    try:
+        check_episodes(spec.steps, spec.episode, block.name_position or block.position)
+    except ConfigurationError as err:
+        errors.append(err)
+    return spec
+
+
+def check_episodes(steps: int, episode: int, position: Position | None = None) -> None:
+    """Raise when ``steps`` make more episodes of ``episode`` steps than the limit."""
+    episodes = -(-steps // episode)
+    bound = current_limits().max_episodes
+    if episodes > bound:
+        raise ConfigurationError(
+            f"{steps} steps in episodes of {episode} make {episodes} episodes, above the limit "
+            f"max_episodes = {bound}", position, "make the episodes longer, or " + how_to_raise("max_episodes"),
+        )
