@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import zipfile
 from dataclasses import asdict, dataclass
@@ -23,6 +24,7 @@ import numpy as np
 from semiotics.errors import DataError
 from semiotics.files import atomic_write_bytes
 from semiotics.network.actions import PAPER_ACTIONS
+from semiotics.limits import FLOAT_LIMIT, check_table_entries, current_limits, how_to_raise
 from semiotics.positions import Position
 
 if TYPE_CHECKING:
@@ -80,55 +82,138 @@ def _fail(path: str, message: str, hint: str | None = None) -> DataError:
     return DataError(message, Position(path, 0, 0), hint)
 
 
+def _json_depth_ok(text: str, limit: int) -> bool:
+    """Whether the brackets of a JSON text nest at most ``limit`` deep (strings skipped)."""
+    depth = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > limit:
+                return False
+        elif ch in "]}":
+            depth -= 1
+    return True
+
+
+def _read_meta(archive: zipfile.ZipFile, shown: str) -> dict[str, Any]:
+    limits = current_limits()
+    info = archive.getinfo("meta.npy")
+    # numpy stores the text as UTF-32: four bytes a character, and a header.
+    if info.file_size > 4 * limits.max_json_bytes + 4096:
+        raise _fail(shown, f"the table description is larger than the limit of {limits.max_json_bytes} bytes",
+                    how_to_raise("max_json_bytes"))
+    with archive.open(info) as handle:
+        meta_array = np.lib.format.read_array(handle, allow_pickle=False)
+    if meta_array.dtype.kind not in "US" or meta_array.shape != ():
+        raise _fail(shown, f"damaged table description: a text was expected, not {meta_array.dtype} {meta_array.shape}")
+    text = str(meta_array)
+    if not _json_depth_ok(text, limits.max_json_depth):
+        raise _fail(shown, f"damaged table description: JSON nested more than {limits.max_json_depth} deep",
+                    how_to_raise("max_json_depth"))
+    meta = json.loads(text)
+    if not isinstance(meta, dict):
+        raise _fail(shown, "damaged table description: a JSON object was expected")
+    return meta
+
+
+def _array_header(archive: zipfile.ZipFile, member: str) -> tuple[tuple[int, ...], np.dtype[Any]]:
+    """The shape and dtype an ``.npy`` member declares, read without reading its data."""
+    with archive.open(member) as handle:
+        version = np.lib.format.read_magic(handle)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(handle)
+        elif version in ((2, 0), (3, 0)):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(handle)
+        else:  # pragma: no cover - read_magic refuses others
+            raise ValueError(f"unknown .npy version {version}")
+    return tuple(int(n) for n in shape), dtype
+
+
+def _read_array(archive: zipfile.ZipFile, member: str, shape: tuple[int, ...], dtype: np.dtype[Any],
+                shown: str) -> np.ndarray:
+    info = archive.getinfo(member)
+    expected = math.prod(shape) * dtype.itemsize
+    # The zip directory gives the size once decompressed: a member larger than
+    # its header says (a zip bomb, or padding) is refused before decompressing.
+    if info.file_size > expected + 65536:
+        raise _fail(shown, f"{member} holds {info.file_size} bytes once decompressed, but its header "
+                           f"declares {expected} bytes of data")
+    with archive.open(info) as handle:
+        return np.lib.format.read_array(handle, allow_pickle=False)
+
+
+def _shape_of(meta: dict[str, Any], shown: str) -> tuple[str, tuple[str, ...], tuple[tuple[str, ...], ...],
+                                                        tuple[str, ...]]:
+    try:
+        agent = str(meta["agent"])
+        sensors = tuple(str(s) for s in meta["sensors"])
+        alphabets = tuple(tuple(str(v) for v in a) for a in meta["alphabets"])
+        actions = tuple(str(a) for a in meta.get("actions", PAPER_ACTIONS))
+    except (KeyError, TypeError) as err:
+        raise _fail(shown, f"damaged table description: {type(err).__name__} {err}") from None
+    if meta.get("format") != FORMAT:
+        raise _fail(shown, f"unknown table format {str(meta.get('format'))[:40]!r} (expected {FORMAT})")
+    return agent, sensors, alphabets, actions
+
+
 def load_table(path: str | os.PathLike[str], observer: Observer | None = None) -> Table:
     """Read and check a saved table; with ``observer``, check it fits that agent.
+
+    The file is read defensively: the zip directory and each array's header
+    are checked (names, dtypes, shapes against the description and the
+    observer, sizes against the limits) before any array is decompressed, and
+    the JSON description is bounded in size and depth.
 
     Raises
     ------
     DataError
-        For a missing or damaged file, missing arrays, arrays of objects,
-        shapes that disagree, or sensors and alphabets that differ from the
-        observer's.
+        For a missing or damaged file, a file that is not a ``.npz`` archive,
+        missing arrays, arrays of objects, shapes that disagree, no runs,
+        values that are not finite (or so large that averaging them would
+        overflow), or sensors and alphabets that differ from the observer's.
     """
     shown = os.fspath(path)
     if not Path(path).is_file():
         raise _fail(shown, "no such table file")
     try:
-        with np.load(path, allow_pickle=False) as archive:
-            names = set(archive.files)
-            missing = {"q", "counts", "meta"} - names
-            if missing:
-                raise _fail(shown, f"not a semiotics table: missing {', '.join(sorted(missing))}",
-                            "tables are written by 'semiotics run --save-tables' or semiotics.learning.tables.save_table")
-            q, counts, meta_text = archive["q"], archive["counts"], archive["meta"]
+        with open(path, "rb") as handle:
+            magic = handle.read(6)
+        if magic == b"\x93NUMPY":
+            raise _fail(shown, "a .npy array, not a .npz table", "tables are .npz archives of q, counts and meta")
+        if not zipfile.is_zipfile(path):
+            raise _fail(shown, "not a .npz table (the file is not a zip archive)")
+        with zipfile.ZipFile(path) as archive:
+            return _load_archive(archive, shown, observer)
     except DataError:
         raise
-    except ValueError as err:
-        raise _fail(shown, f"unreadable table: {err}",
-                    "arrays of Python objects are refused (allow_pickle=False)") from None
-    except (OSError, zipfile.BadZipFile, EOFError) as err:
-        raise _fail(shown, f"not a readable .npz file: {err}") from None
-    try:
-        meta = json.loads(str(meta_text))
-        agent = str(meta["agent"])
-        sensors = tuple(str(s) for s in meta["sensors"])
-        alphabets = tuple(tuple(str(v) for v in a) for a in meta["alphabets"])
-        actions = tuple(str(a) for a in meta.get("actions", PAPER_ACTIONS))
-    except (ValueError, KeyError, TypeError) as err:
-        raise _fail(shown, f"damaged table description: {err}") from None
-    if meta.get("format") != FORMAT:
-        raise _fail(shown, f"unknown table format {meta.get('format')!r} (expected {FORMAT})")
-    if not np.issubdtype(q.dtype, np.floating) or not np.issubdtype(counts.dtype, np.integer):
-        raise _fail(shown, f"q must hold floats and counts integers, not {q.dtype} and {counts.dtype}")
-    shape = tuple(len(a) for a in alphabets) + (len(actions),)
-    if len(sensors) != len(alphabets) or q.shape[-len(shape):] != shape or q.ndim not in (len(shape), len(shape) + 1):
-        raise _fail(shown, f"q has shape {q.shape}, but {agent}'s sensors and actions give {shape}")
-    if counts.shape != q.shape:
-        raise _fail(shown, f"counts has shape {counts.shape}, but q has {q.shape}")
-    if not np.all(np.isfinite(q)):
-        raise _fail(shown, "q holds values that are not finite")
-    if (counts < 0).any():
-        raise _fail(shown, "counts holds negative values")
+    except RecursionError:
+        raise _fail(shown, "damaged table description: nested too deeply") from None
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError, KeyError, NotImplementedError, RuntimeError) as err:
+        raise _fail(shown, f"damaged table file: {type(err).__name__}: {str(err)[:200]}") from None
+
+
+def _load_archive(archive: zipfile.ZipFile, shown: str, observer: Observer | None) -> Table:
+    limits = current_limits()
+    names = set(archive.namelist())
+    missing = {"q", "counts", "meta"} - {n[:-4] for n in names if n.endswith(".npy")}
+    if missing:
+        raise _fail(shown, f"not a semiotics table: missing {', '.join(sorted(missing))}",
+                    "tables are written by 'semiotics run --save-tables' or semiotics.learning.tables.save_table")
+    headers = {name: _array_header(archive, f"{name}.npy") for name in ("q", "counts", "meta")}
+    if any(dtype.hasobject for _, dtype in headers.values()):
+        raise _fail(shown, "arrays of Python objects are refused (allow_pickle=False)")
+    meta = _read_meta(archive, shown)
+    agent, sensors, alphabets, actions = _shape_of(meta, shown)
     if observer is not None:
         expected = tuple(observer.sensors), tuple(a for _, a in observer.axes)
         if agent != observer.agent or sensors != expected[0] or alphabets != expected[1]:
@@ -141,4 +226,35 @@ def load_table(path: str | os.PathLike[str], observer: Observer | None = None) -
     if observer is not None and actions != observer.actions.names:
         raise _fail(shown, f"the table's actions ({', '.join(actions)}) differ from {observer.agent}'s "
                            f"({', '.join(observer.actions.names)})")
-    return Table(q, counts, agent, sensors, alphabets, actions, meta)
+    if len(sensors) != len(alphabets):
+        raise _fail(shown, f"the description lists {len(sensors)} sensors but {len(alphabets)} alphabets")
+    shape = tuple(len(a) for a in alphabets) + (len(actions),)
+    check_table_entries(agent, shape, Position(shown, 0, 0))
+    (q_shape, q_dtype), (c_shape, c_dtype) = headers["q"], headers["counts"]
+    if q_dtype.kind != "f" or c_dtype.kind not in "iu":
+        raise _fail(shown, f"q must hold floats and counts integers, not {q_dtype} and {c_dtype}")
+    if q_shape[-len(shape):] != shape or len(q_shape) not in (len(shape), len(shape) + 1):
+        raise _fail(shown, f"q has shape {q_shape}, but {agent}'s sensors and actions give {shape}")
+    if c_shape != q_shape:
+        raise _fail(shown, f"counts has shape {c_shape}, but q has {q_shape}")
+    if len(q_shape) == len(shape) + 1:
+        if q_shape[0] == 0:
+            raise _fail(shown, "the table holds no runs (its leading axis is empty)")
+        if q_shape[0] > limits.max_runs:
+            raise _fail(shown, f"the table holds {q_shape[0]} runs, above the limit max_runs = {limits.max_runs}",
+                        how_to_raise("max_runs"))
+    size = math.prod(q_shape) * (q_dtype.itemsize + c_dtype.itemsize)
+    if size > limits.max_memory:
+        raise _fail(shown, f"the table takes {size} bytes, above the limit max_memory = {limits.max_memory}",
+                    how_to_raise("max_memory"))
+    q = _read_array(archive, "q.npy", q_shape, q_dtype, shown).astype(np.float64, copy=False)
+    counts = _read_array(archive, "counts.npy", c_shape, c_dtype, shown)
+    if not np.all(np.isfinite(q)):
+        raise _fail(shown, "q holds values that are not finite")
+    if q.size and float(np.max(np.abs(q))) > FLOAT_LIMIT:
+        raise _fail(shown, f"q holds values beyond +-{FLOAT_LIMIT:g}, which overflow when averaged")
+    if (counts < 0).any():
+        raise _fail(shown, "counts holds negative values")
+    if counts.size and int(counts.max()) > 2**53:
+        raise _fail(shown, "counts holds values above 2^53, which are not exact as weights")
+    return Table(q, counts.astype(np.int64, copy=False), agent, sensors, alphabets, actions, meta)

@@ -67,7 +67,7 @@ def test_missing_damaged_and_foreign_files(tmp_path):
         load_table(tmp_path / "none.npz")
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip at all")
-    with pytest.raises(DataError, match="not a readable .npz file|unreadable table"):
+    with pytest.raises(DataError, match="not a .npz table"):
         load_table(junk)
     other = tmp_path / "other.npz"
     np.savez(other, x=np.zeros(3))

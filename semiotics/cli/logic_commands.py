@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,8 @@ def _show(value: Any) -> str:
 
 
 def _json_value(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return format_value(value)  # JSON has no infinity or NaN: a string, never invalid JSON
     if isinstance(value, (int, float)):
         return value
     return format_value(value) if isinstance(value, Text) else str(value)
@@ -86,7 +89,7 @@ def _query(args: argparse.Namespace) -> int:
         else:
             out(table([[_show(a[n]) for n in names] for a in answers], [f"?{n}" for n in names]))
     if args.json:
-        out(json.dumps(results, indent=2) + "\n")
+        out(json.dumps(results, indent=2, allow_nan=False) + "\n")
     return 0
 
 

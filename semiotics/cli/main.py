@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from semiotics.cli import learning_commands, logic_commands, model_commands
 from semiotics.cli.output import Command
 from semiotics.errors import SemioticsError
+from semiotics.limits import Limits, use_limits
 from semiotics.version import __version__
 
 __all__ = ["main", "build_parser", "COMMANDS"]
@@ -36,8 +37,41 @@ def build_parser() -> argparse.ArgumentParser:
         # argparse %-formats help texts: a literal % must be doubled.
         p = sub.add_parser(cmd.name, help=cmd.help.replace("%", "%%"), description=cmd.help)
         cmd.arguments(p)
+        _limit_options(p, cmd.name)
         p.set_defaults(handler=cmd.handler)
     return parser
+
+
+#: Commands that read .sign files, and those of them that run the rules.
+_LOADS = ("check", "graph", "signs", "format", "query", "generates", "mapping", "render", "run", "transfer")
+_EVALUATES = ("check", "graph", "query", "generates", "mapping", "render", "run", "transfer")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive, not {value}")
+    return value
+
+
+def _limit_options(p: argparse.ArgumentParser, name: str) -> None:
+    """The options every command that reads files shares (see semiotics.limits)."""
+    if name in _LOADS:
+        p.add_argument("--include-path", action="append", default=[], metavar="DIR",
+                       help="a folder whose .sign files includes may name (repeatable)")
+    if name in _EVALUATES:
+        p.add_argument("--max-facts", type=_positive_int, metavar="N",
+                       help="the most facts the rules may derive (default 10,000,000)")
+
+
+def _limits(args: argparse.Namespace) -> Limits:
+    limits = Limits.from_environment()
+    include = tuple(getattr(args, "include_path", ()) or ())
+    return limits.with_values(max_facts=getattr(args, "max_facts", None),
+                              include_path=(*limits.include_path, *include) if include else None)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -45,15 +79,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.handler(args))
+        with use_limits(_limits(args)):
+            return int(args.handler(args))
     except SemioticsError as err:
         sys.stderr.write(err.render() + "\n")
+        return 1
+    except BrokenPipeError:
+        return 0
+    except OSError as err:  # a destination or source the library did not name: still one line
+        where = f"{err.filename}: " if getattr(err, "filename", None) else ""
+        sys.stderr.write(f"error: {where}{err.strerror or err}\n")
+        return 1
+    except MemoryError:
+        sys.stderr.write("error: out of memory; lower the sizes, or the limits (see semiotics.limits)\n")
         return 1
     except KeyboardInterrupt:
         sys.stderr.write("interrupted\n")
         return 130
-    except BrokenPipeError:
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

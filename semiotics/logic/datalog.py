@@ -30,6 +30,7 @@ import networkx as nx
 
 from semiotics.errors import LogicError, SemioticsError, SignReferenceError
 from semiotics.grammar.syntax import Atom, Clause, Comparison, Const, Negation, Text, Var
+from semiotics.limits import how_to_raise
 from semiotics.model.settings import did_you_mean
 from semiotics.positions import Position
 
@@ -393,21 +394,48 @@ def _lookup(
 
 
 def _emitter(
-    plan: Plan, known: set[Row], new: dict[Row, tuple[Plan, Row] | None], provenance: bool
+    plan: Plan, known: set[Row], new: dict[Row, tuple[Plan, Row] | None], provenance: bool, room: int,
+    budget: _Budget,
 ) -> Callable[[Row], None]:
+    """Keep the new facts of ``plan`` in ``new``; at most ``room`` of them (the fact budget)."""
     head = plan.head
     if provenance:
         def keep(row: Row) -> None:
             fact = head(row)
             if fact not in known and fact not in new:
                 new[fact] = (plan, row)
+                if len(new) > room:
+                    raise budget.exceeded(plan)
         return keep
 
     def count(row: Row) -> None:
         fact = head(row)
         if fact not in known:
             new[fact] = None
+            if len(new) > room:
+                raise budget.exceeded(plan)
     return count
+
+
+@dataclass
+class _Budget:
+    """The fact budget of one evaluation: how many facts the database may hold."""
+
+    max_facts: int
+    db: Database
+    pending: dict[str, dict[Row, Any]]
+
+    def held(self) -> int:
+        """Facts held now: in the relations, and derived but not yet merged."""
+        return sum(len(r.tuples) for r in self.db.relations.values()) + sum(len(p) for p in self.pending.values())
+
+    def exceeded(self, plan: Plan) -> LogicError:
+        return LogicError(
+            f"rule {plan.clause} derived more facts than the budget: {self.held()} facts reached, "
+            f"the limit is {self.max_facts}",
+            plan.clause.position,
+            how_to_raise("max_facts"),
+        )
 
 
 def _offset(steps: tuple[_Step, ...], level: int) -> int:
@@ -615,14 +643,29 @@ def _collector_paused() -> Iterator[None]:
             gc.enable()
 
 
-def evaluate_program(program: CompiledProgram, db: Database, provenance: bool = True) -> None:
-    """Derive every fact the rules entail, stratum by stratum, into ``db``."""
+#: The default fact budget of :func:`evaluate_program` (given and derived facts).
+MAX_FACTS = 10_000_000
+
+
+def evaluate_program(
+    program: CompiledProgram, db: Database, provenance: bool = True, max_facts: int = MAX_FACTS
+) -> None:
+    """Derive every fact the rules entail, stratum by stratum, into ``db``.
+
+    Raises
+    ------
+    LogicError
+        When the database would hold more than ``max_facts`` facts; the error
+        names the rule deriving them and its position.
+    """
     with _collector_paused():
         for stratum in program.strata:
-            _evaluate_stratum(program, stratum, db, provenance)
+            _evaluate_stratum(program, stratum, db, provenance, max_facts)
 
 
-def _evaluate_stratum(program: CompiledProgram, stratum: _Stratum, db: Database, provenance: bool) -> None:
+def _evaluate_stratum(
+    program: CompiledProgram, stratum: _Stratum, db: Database, provenance: bool, max_facts: int
+) -> None:
     clauses = program.clauses
     for i in stratum.rules:
         head = clauses[i].head
@@ -635,13 +678,17 @@ def _evaluate_stratum(program: CompiledProgram, stratum: _Stratum, db: Database,
             if isinstance(literal, Atom) and literal.predicate in stratum.predicates:
                 recursive.append(_plan(i, clause, _join_order(clause, j), j, db))
     pending: dict[str, dict[Row, tuple[Plan, Row] | None]] = {p: {} for p in stratum.predicates}
+    budget = _Budget(max_facts, db, pending)  # type: ignore[arg-type]
 
     def run_all(plans: list[Plan], delta: dict[str, list[Row]]) -> None:
         for plan in plans:
             rel = db.relations[plan.head_predicate]
             known = rel.tuples
             new = pending[plan.head_predicate]
-            emit = _emitter(plan, known, new, provenance)
+            room = max_facts - budget.held() + len(new)
+            if room < len(new):
+                raise budget.exceeded(plan)
+            emit = _emitter(plan, known, new, provenance, room, budget)
             _run_plan(plan, db, delta, emit)
 
     def merge() -> dict[str, list[Row]]:

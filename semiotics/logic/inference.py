@@ -14,6 +14,7 @@ from importlib import resources
 from typing import TYPE_CHECKING, Any
 
 from semiotics.errors import SemioticsError
+from semiotics.limits import current_limits
 from semiotics.grammar.parser import parse, parse_lone_atom
 from semiotics.grammar.syntax import Atom, Clause, Comparison, Const, Negation, Text, Var, format_value
 from semiotics.logic.datalog import (
@@ -399,7 +400,7 @@ def _fact_of(clause: Clause) -> Fact:
 
 
 def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), facts: tuple[Fact, ...] = (),
-             provenance: bool = True, use_prelude: bool = True) -> Interpretation:
+             provenance: bool = True, use_prelude: bool = True, max_facts: int | None = None) -> Interpretation:
     """Evaluate the prelude and the model's rules over the model's facts.
 
     Parameters
@@ -412,11 +413,15 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
         Keep each derived fact's first derivation, for :meth:`Interpretation.explain`.
     use_prelude
         Include the framework's prelude rules.
+    max_facts
+        The fact budget: at most this many facts, given and derived (default:
+        the limit in force, :func:`semiotics.limits.current_limits`).
 
     Raises
     ------
     LogicError
-        For unsafe rules, negation through recursion, or a predicate with two arities.
+        For unsafe rules, negation through recursion, a predicate with two
+        arities, or rules that derive more facts than the budget.
 
     Examples
     --------
@@ -447,5 +452,6 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
     db = Database()
     for fact in all_facts:
         db.add_fact(fact.predicate, fact.args, fact.position)
-    evaluate_program(program, db, provenance)
+    budget = current_limits().max_facts if max_facts is None else max_facts
+    evaluate_program(program, db, provenance, budget)
     return Interpretation(model, db, program.clauses, arities)
