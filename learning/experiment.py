@@ -20,7 +20,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import re
 import shutil
+import warnings
+import zipfile
 from collections.abc import Callable
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field, replace
@@ -30,15 +34,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from semiotics.errors import ConfigurationError, DataError, SemioticsError
-from semiotics.files import atomic_write_bytes, atomic_write_text
+from semiotics.files import atomic_write_bytes, atomic_write_text, cannot_write, ensure_directory
+from semiotics.learning.budget import check_budget, check_footprint
 from semiotics.learning.metrics import arm_metrics, compare_arms
 from semiotics.learning.tables import load_table, save_table
 from semiotics.learning.train import Budget, Result, initial_tables, train
 from semiotics.learning.transfer import aggregate, symmetrize, transfer
+from semiotics.limits import INT64_MAX
 from semiotics.logic.inference import evaluate
 from semiotics.model.specs import ExperimentSpec
 from semiotics.network.mapping import build_mapping
 from semiotics.network.symmetry import symmetry_images
+from semiotics.positions import Position
 from semiotics.worlds.observe import Observer, build_observer
 from semiotics.worlds.rng import phase_seed, run_seeds
 
@@ -96,7 +103,11 @@ def _resolve(model: Model, name: str, overrides: dict[str, Any]) -> ExperimentSp
     for key, value in clean.items():
         if not isinstance(value, (int, np.integer)) or value < (0 if key == "seed" else 1):
             raise ConfigurationError(f"{key} must be {'>= 0' if key == 'seed' else 'positive'}, not {value!r}")
-    return replace(spec, **clean)
+        if key == "seed" and value > INT64_MAX:
+            raise ConfigurationError(f"seed must fit in 64 bits, not {value}")
+    resolved = replace(spec, **clean)
+    check_budget(resolved)
+    return resolved
 
 
 def _file_hash(model: Model) -> str:
@@ -107,6 +118,23 @@ def _file_hash(model: Model) -> str:
         except OSError:
             digest.update(file.encode())
     return digest.hexdigest()
+
+
+def _tables_hash(spec: ExperimentSpec) -> dict[str, str]:
+    """The SHA-256 of each table file the experiment reads (a checkpoint's key covers them)."""
+    out: dict[str, str] = {}
+    for arm in (spec.source, spec.target, *spec.compare):
+        if arm.table is None:
+            continue
+        digest = hashlib.sha256()
+        try:
+            with open(arm.table, "rb") as handle:
+                for block in iter(lambda: handle.read(1 << 20), b""):  # noqa: B023
+                    digest.update(block)
+        except OSError as err:
+            raise DataError(f"{arm.table}: cannot read the table: {err.strerror or err}", arm.position) from None
+        out[arm.table] = digest.hexdigest()
+    return out
 
 
 def _config(model: Model, spec: ExperimentSpec) -> dict[str, Any]:
@@ -128,6 +156,7 @@ def _config(model: Model, spec: ExperimentSpec) -> dict[str, Any]:
                   "compare": [[spec.seed, 2 + j] for j in range(len(spec.compare))]},
         "files": list(model.files),
         "file_sha256": _file_hash(model),
+        "tables_sha256": _tables_hash(spec),
         "versions": {"semiotics": __version__, "numpy": np.__version__, "numba": numba.__version__},
     }
 
@@ -141,7 +170,7 @@ def _arms(spec: ExperimentSpec) -> tuple[str, ...]:
 class _Plan:
     """Everything fixed for the whole experiment: observers, mapping, seeds, sources."""
 
-    def __init__(self, model: Model, spec: ExperimentSpec, jobs: int) -> None:
+    def __init__(self, model: Model, spec: ExperimentSpec, jobs: int, batch: int | None = None) -> None:
         self.model, self.spec, self.jobs = model, spec, jobs
         self.pool: Any = None  # one process pool for every train() call of the experiment
         world = model.world(spec.world)
@@ -152,6 +181,7 @@ class _Plan:
         self.source_obs = build_observer(interpretation, spec.source.agent, world, meaning=meaning)
         self.target_obs = build_observer(interpretation, spec.target.agent, world, meaning=meaning)
         self.compare_obs = [build_observer(interpretation, arm.agent, world, meaning=meaning) for arm in spec.compare]
+        check_footprint(spec, self.source_obs, self.target_obs, self.compare_obs, jobs, batch)
         self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, mapping=spec.mapping,
                                      unmatched=spec.unmatched, actions=spec.actions)
         self.images = [(i.axes, i.actions) for i in symmetry_images(interpretation, spec.source.agent, spec.symmetry)]
@@ -229,25 +259,70 @@ class _Plan:
         return out
 
 
-def _save_run(path: Path, data: dict[str, np.ndarray]) -> None:
+def _save_run(path: Path, data: dict[str, np.ndarray], index: int, seed: int, key: str) -> None:
     import io
 
     buffer = io.BytesIO()
-    np.savez(buffer, **data)  # type: ignore[arg-type]
+    # What made the file, checked on --resume: its run, the experiment's seed and the key.
+    stamp = {"meta_run": np.int64(index), "meta_seed": np.int64(seed), "meta_key": np.array(key)}
+    np.savez(buffer, **data, **stamp)  # type: ignore[arg-type]
     atomic_write_bytes(path, buffer.getvalue())
 
 
-def _load_run(path: Path) -> dict[str, np.ndarray]:
+def _load_run(path: Path, index: int, seed: int, key: str, expected: dict[str, tuple[int, ...]]) -> dict[str, np.ndarray]:
+    """A run file's arrays, after checking it is the run ``index`` of this experiment.
+
+    Raises
+    ------
+    DataError
+        Naming the file: damaged, made by another experiment or run, or holding
+        arrays of the wrong names, types, shapes or values.
+    """
+    def bad(reason: str) -> DataError:
+        return DataError(f"{path}: {reason}", Position(str(path), 0, 0))
+
+    names = {*expected, "meta_run", "meta_seed", "meta_key"}
     try:
+        if path.stat().st_size > 64 * 1024**3:
+            raise bad("too large for a run file")
         with np.load(path, allow_pickle=False) as archive:
-            return {k: archive[k] for k in archive.files}
-    except (OSError, ValueError) as err:
-        raise DataError(f"{path}: damaged run file ({err}); delete it and resume") from None
+            files = set(archive.files)
+            if files != names:
+                missing, extra = sorted(names - files), sorted(files - names)
+                raise bad("not a run file of this experiment"
+                          + (f": missing {', '.join(missing)}" if missing else "")
+                          + (f": unexpected {', '.join(extra)}" if extra else ""))
+            stamp = (int(archive["meta_run"]), int(archive["meta_seed"]), str(archive["meta_key"]))
+            if stamp[2] != key:
+                raise bad("made by another experiment or other settings (its key differs)")
+            if stamp[:2] != (index, seed):
+                raise bad(f"holds run {stamp[0]} of seed {stamp[1]}, not run {index} of seed {seed}")
+            data = {}
+            for name, shape in expected.items():
+                array = archive[name]
+                if array.shape != shape:
+                    raise bad(f"{name} has shape {array.shape}, not {shape}")
+                if array.dtype.kind not in "fiu":
+                    raise bad(f"{name} holds {array.dtype}, not numbers")
+                if not np.all(np.isfinite(array)):
+                    raise bad(f"{name} holds values that are not finite")
+                if name.startswith(("curve_", "counts_")) and (array < 0).any():
+                    raise bad(f"{name} holds negative values")
+                data[name] = array
+            return data
+    except DataError:
+        raise
+    except (OSError, ValueError, TypeError, EOFError, KeyError, zipfile.BadZipFile, RuntimeError) as err:
+        raise bad(f"damaged run file ({type(err).__name__}: {str(err)[:120]})") from None
+
+
+_RUN_FILE = re.compile(r"run_(\d{5})\.npz")
 
 
 def _checkpoint_key(config: dict[str, Any], save_tables: bool) -> str:
     return hashlib.sha256(json.dumps([config["experiment"], config["world"], config["learners"],
-                                      config["file_sha256"], save_tables], sort_keys=True).encode()).hexdigest()
+                                      config["file_sha256"], config["tables_sha256"], save_tables],
+                                     sort_keys=True).encode()).hexdigest()
 
 
 def run_experiment(
@@ -260,6 +335,8 @@ def run_experiment(
     save_tables: bool = False,
     progress: Callable[[int, int], None] | None = None,
     batch: int | None = None,
+    strict: bool = False,
+    warn: Callable[[str], None] | None = None,
     **overrides: Any,
 ) -> ExperimentResult:
     """Run one experiment of the model; optionally write its outputs to ``out/NAME``.
@@ -276,6 +353,12 @@ def run_experiment(
         Worker processes (results do not depend on it).
     resume
         Keep the completed runs found in ``out/NAME/runs/`` and compute the rest.
+        Each run file is checked (its run index, seed, the experiment's key and
+        its arrays); one that fails is reported through ``warn`` (default: a
+        Python warning) and computed again.
+    strict
+        Refuse (a :class:`~semiotics.errors.DataError`) a run file that fails
+        the checks instead of computing it again.
     progress
         Called with (runs done, runs in all).
     overrides
@@ -285,6 +368,13 @@ def run_experiment(
     ------
     ExperimentInterrupted
         On Ctrl-C, after keeping the completed runs.
+    ConfigurationError
+        For a limit passed (before any work), an output folder that cannot be
+        written or that another process is writing (it is locked while the
+        experiment runs).
+    DataError
+        With ``resume``: run files without their key, or (``strict``) a run
+        file that fails its checks.
     """
     spec = _resolve(model, name, overrides)
     config = _config(model, spec)
@@ -292,33 +382,146 @@ def run_experiment(
     directory = Path(out) / spec.name if out is not None else None
     runs_dir = directory / "runs" if directory is not None else None
     key = _checkpoint_key(config, save_tables)
-    done: dict[int, dict[str, np.ndarray]] = {}
-    if runs_dir is not None:
-        stamp = runs_dir / "key.txt"
-        if resume and stamp.exists():
-            if stamp.read_text().strip() != key:
-                raise ConfigurationError(
-                    f"{runs_dir} holds runs made with other settings or another file; cannot resume",
-                    None, "rerun without --resume to start over")
-            for path in sorted(runs_dir.glob("run_*.npz")):
-                index = int(path.stem.split("_")[1])
-                if index < spec.runs:
-                    done[index] = _load_run(path)
-        elif runs_dir.exists():
-            shutil.rmtree(runs_dir)
-        runs_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(stamp, key + "\n")
-    plan = _Plan(model, spec, jobs)
-    size = batch or max(4 * jobs, 8)
-    if jobs > 1:
-        from semiotics.learning.train import process_pool
-
-        plan.pool = process_pool(jobs)
+    lock = _lock(directory) if directory is not None else None
     try:
-        return _run_batches(model, spec, arms, plan, done, config, directory, runs_dir, size, save_tables, progress)
+        plan = _Plan(model, spec, jobs, batch)
+        done = _checkpoints(spec, plan, runs_dir, key, resume, strict, save_tables, warn)
+        size = batch or max(4 * jobs, 8)
+        if jobs > 1:
+            from semiotics.learning.train import process_pool
+
+            plan.pool = process_pool(min(jobs, spec.runs))
+        try:
+            return _run_batches(model, spec, arms, plan, done, config, directory, runs_dir, size, save_tables,
+                                progress, key)
+        finally:
+            if plan.pool is not None:
+                plan.pool.shutdown(cancel_futures=True)
     finally:
-        if plan.pool is not None:
-            plan.pool.shutdown(cancel_futures=True)
+        if lock is not None:
+            lock.close()
+
+
+def _lock(directory: Path) -> Any:
+    """Hold an exclusive lock on the experiment's output folder (one writer at a time).
+
+    Returns the open lock file (closing it releases the lock). Where ``fcntl``
+    is missing (Windows) the folder is not locked.
+
+    Raises
+    ------
+    ConfigurationError
+        When the folder cannot be written, or another process holds the lock
+        (the error names its process id).
+    """
+    ensure_directory(directory)
+    path = directory / ".lock"
+    try:
+        handle = open(path, "a+")
+    except OSError as err:
+        raise cannot_write(path, err) from None
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        return handle
+    try:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.seek(0)
+        holder = handle.read().strip() or "unknown"
+        handle.close()
+        raise ConfigurationError(
+            f"{directory} is being written by another process (pid {holder})", None,
+            "wait for it to finish, or give another --out",
+        ) from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{os.getpid()}\n")
+    handle.flush()
+    return handle
+
+
+def _expected_arrays(spec: ExperimentSpec, plan: _Plan, save_tables: bool) -> dict[str, tuple[int, ...]]:
+    """The arrays of a run file and their shapes."""
+    episodes = -(-spec.steps // spec.episode)
+    per_run_source = spec.source.table is None and spec.sources == "per-run"
+    shapes: dict[str, tuple[int, ...]] = {}
+    observers = {"target": plan.target_obs, "baseline": plan.target_obs}
+    observers.update({f"{arm.agent}_{arm.learner}": o for arm, o in zip(spec.compare, plan.compare_obs, strict=True)})
+    if per_run_source:
+        observers = {"source": plan.source_obs, **observers}
+    for arm, observer in observers.items():
+        shapes[f"curve_{arm}"] = (episodes,)
+        if save_tables:
+            shapes[f"q_{arm}"] = shapes[f"counts_{arm}"] = (*observer.shape, len(observer.actions))
+    return shapes
+
+
+def _checkpoints(spec: ExperimentSpec, plan: _Plan, runs_dir: Path | None, key: str, resume: bool, strict: bool,
+                 save_tables: bool, warn: Callable[[str], None] | None) -> dict[int, dict[str, np.ndarray]]:
+    """The completed runs to keep (verified), after preparing ``runs_dir`` for the others.
+
+    Without ``resume`` the folder is emptied. With it, each run file is checked
+    (:func:`_load_run`); a file that fails is reported through ``warn`` and
+    computed again, or, with ``strict``, refused.
+    """
+    done: dict[int, dict[str, np.ndarray]] = {}
+    if runs_dir is None:
+        return done
+    stamp = runs_dir / "key.txt"
+    if resume and runs_dir.is_dir():
+        files = sorted(p for p in runs_dir.iterdir() if p.name != "key.txt" and not p.name.startswith("."))
+        if not stamp.is_file():
+            if files:
+                raise DataError(
+                    f"{runs_dir} holds {len(files)} run files but no key.txt: what made them cannot be checked",
+                    None, f"delete {runs_dir} to start over, or restore its key.txt")
+        else:
+            try:
+                found = stamp.read_text(encoding="utf-8", errors="replace").strip()
+            except OSError as err:
+                raise DataError(f"{stamp}: cannot read: {err.strerror or err}") from None
+            if found != key:
+                raise ConfigurationError(
+                    f"{runs_dir} holds runs made with other settings, another file or other tables; cannot resume",
+                    None, "rerun without --resume to start over")
+        expected = _expected_arrays(spec, plan, save_tables)
+        report = warn or (lambda message: warnings.warn(message, stacklevel=3))
+        for path in files:
+            match = _RUN_FILE.fullmatch(path.name)
+            try:
+                if match is None:
+                    raise DataError(f"{path}: not a run file (run files are named run_NNNNN.npz)")
+                index = int(match.group(1))
+                if index >= spec.runs:
+                    continue
+                done[index] = _load_run(path, index, spec.seed, key, expected)
+            except DataError as err:
+                if strict:
+                    raise DataError(err.message, None, "without --strict it is reported and computed again") from None
+                report(f"{err.message}; computed again")
+                _remove(path)
+    elif runs_dir.exists() or runs_dir.is_symlink():
+        try:
+            if runs_dir.is_dir() and not runs_dir.is_symlink():
+                shutil.rmtree(runs_dir)
+            else:
+                runs_dir.unlink()
+        except OSError as err:
+            raise cannot_write(runs_dir, err) from None
+    ensure_directory(runs_dir)
+    atomic_write_text(stamp, key + "\n")
+    return done
+
+
+def _remove(path: Path) -> None:
+    try:
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+    except OSError as err:
+        raise cannot_write(path, err) from None
 
 
 def _contiguous_prefix(indexes: list[int]) -> list[int]:
@@ -341,7 +544,7 @@ def _contiguous_prefix(indexes: list[int]) -> list[int]:
 def _run_batches(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Plan,
                  done: dict[int, dict[str, np.ndarray]], config: dict[str, Any], directory: Path | None,
                  runs_dir: Path | None, size: int, save_tables: bool,
-                 progress: Callable[[int, int], None] | None) -> ExperimentResult:
+                 progress: Callable[[int, int], None] | None, key: str) -> ExperimentResult:
     todo = [i for i in range(spec.runs) if i not in done]
     if progress:
         progress(len(done), spec.runs)
@@ -353,7 +556,7 @@ def _run_batches(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan
             for i, data in zip(chunk, results, strict=True):
                 done[i] = data
                 if runs_dir is not None:
-                    _save_run(runs_dir / f"run_{i:05d}.npz", data)
+                    _save_run(runs_dir / f"run_{i:05d}.npz", data, i, spec.seed, key)
             start += len(chunk)
             if progress:
                 progress(len(done), spec.runs)

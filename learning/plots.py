@@ -9,6 +9,7 @@ import numpy as np
 from scipy import stats
 
 from semiotics.errors import DataError
+from semiotics.limits import current_limits, how_to_raise
 from semiotics.positions import Position
 
 __all__ = ["curves_png", "read_curves_csv", "overlay_png", "ARM_COLOURS"]
@@ -62,10 +63,15 @@ def read_curves_csv(path: str | Path) -> tuple[tuple[str, ...], np.ndarray]:
     """Read ``curves.csv`` back into (arms, curves[arm, run, episode])."""
     path = Path(path)
     shown = str(path)
+    limits = current_limits()
+    if path.exists() and not path.is_file():
+        raise DataError("cannot read curves: not a regular file", Position(shown, 0, 0))
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except OSError as err:
         raise DataError(f"cannot read curves: {err.strerror or err}", Position(shown, 0, 0)) from None
+    except UnicodeDecodeError:
+        raise DataError("cannot read curves: not UTF-8 text", Position(shown, 0, 0)) from None
     if not lines or lines[0].strip() != "arm,run,episode,food":
         raise DataError("not a curves file: the first line must be 'arm,run,episode,food'", Position(shown, 1, 1))
     rows: dict[str, dict[int, dict[int, float]]] = {}
@@ -73,14 +79,22 @@ def read_curves_csv(path: str | Path) -> tuple[tuple[str, ...], np.ndarray]:
         parts = line.split(",")
         try:
             arm, run, episode, food = parts[0], int(parts[1]), int(parts[2]), float(parts[3])
-            if len(parts) != 4 or run < 0 or episode < 1:
+            if len(parts) != 4 or not 0 <= run < limits.max_runs or not 1 <= episode <= limits.max_episodes \
+                    or not np.isfinite(food):
                 raise ValueError
         except (ValueError, IndexError):
-            raise DataError(f"bad row {line!r}: expected ARM,RUN,EPISODE,FOOD", Position(shown, number, 1)) from None
+            raise DataError(f"bad row {line[:80]!r}: expected ARM,RUN,EPISODE,FOOD (run and episode within the "
+                            "limits, food a finite number)", Position(shown, number, 1)) from None
         rows.setdefault(arm, {}).setdefault(run, {})[episode] = food
+    if not rows:
+        raise DataError("the curves file holds no rows, only its header", Position(shown, 1, 1),
+                        "the experiment wrote no runs; run it again")
     arms = tuple(rows)
     runs = max(max(r) for r in rows.values()) + 1
     episodes = max(max(e) for r in rows.values() for e in r.values())
+    if len(arms) * runs * episodes * 8 > limits.max_memory:
+        raise DataError(f"the curves of {len(arms)} arms x {runs} runs x {episodes} episodes are above the limit "
+                        "max_memory", Position(shown, 0, 0), how_to_raise("max_memory"))
     curves = np.full((len(arms), runs, episodes), np.nan)
     for a, arm in enumerate(arms):
         for run, values in rows[arm].items():

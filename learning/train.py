@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from semiotics.errors import ConfigurationError, DataError
+from semiotics.learning.workers import worker_pool
 from semiotics.learning.engine import (
     POLICY_ARGMAX,
     POLICY_SOFTMAX,
@@ -212,7 +213,7 @@ def _context() -> Any:
 
 def process_pool(jobs: int) -> ProcessPoolExecutor:
     """A pool of ``jobs`` worker processes for repeated ``train`` calls."""
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=_context())
+    return worker_pool(jobs, _context())
 
 
 def _chunks(n: int, jobs: int) -> list[tuple[int, int]]:
@@ -305,7 +306,7 @@ def train(
         payloads = [(Setup(observer, learner, setup.worlds[a:b], setup.states[a:b]), q[a:b].copy(), steps, episode)
                     for a, b in chunks]
         done = 0
-        pool = executor or ProcessPoolExecutor(max_workers=len(chunks), mp_context=_context())
+        pool = executor or worker_pool(len(chunks), _context())
         try:
             for (a, b), (q_part, c_part, f_part) in zip(chunks, pool.map(_worker, payloads), strict=True):
                 q[a:b], counts[a:b], food[a:b] = q_part, c_part, f_part

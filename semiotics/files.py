@@ -8,18 +8,58 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-__all__ = ["atomic_write", "atomic_write_text", "atomic_write_bytes"]
+from semiotics.errors import ConfigurationError
+
+__all__ = ["atomic_write", "atomic_write_text", "atomic_write_bytes", "ensure_directory", "cannot_write"]
+
+
+def cannot_write(path: str | os.PathLike[str], err: OSError) -> ConfigurationError:
+    """The error for a destination that cannot be written, in one line."""
+    return ConfigurationError(f"cannot write '{os.fspath(path)}': {err.strerror or err}")
+
+
+def ensure_directory(path: str | os.PathLike[str]) -> Path:
+    """Create the folder ``path`` (and its parents) and check that it can be written in.
+
+    Raises
+    ------
+    ConfigurationError
+        When ``path`` or a parent is a file (``/dev/null``, say), or the folder
+        cannot be created or written in.
+    """
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if not folder.is_dir():
+            raise NotADirectoryError(20, "Not a directory", str(folder))
+        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise cannot_write(folder, err) from None
+    return folder
 
 
 def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> None:
     """Call ``write`` on a temporary file beside ``path``, then rename it over ``path``.
 
     If ``write`` raises, ``path`` is left as it was and the temporary file is removed.
+
+    Raises
+    ------
+    ConfigurationError
+        When ``path`` cannot be written (a read-only folder, a parent that is
+        a file, a full disk), in one line naming it.
     """
     target = Path(path)
     directory = target.parent if str(target.parent) else Path(".")
-    directory.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        if target.is_dir():
+            raise IsADirectoryError(21, "Is a directory", str(target))
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    except OSError as err:
+        raise cannot_write(target, err) from None
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)
@@ -29,11 +69,13 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as err:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(err, OSError):
+            raise cannot_write(target, err) from None
         raise
 
 

@@ -25,7 +25,7 @@ def model():
 def test_outputs_are_written_and_consistent(model, tmp_path):
     result = run_experiment(model, "fig4", out=tmp_path, save_tables=True, **SMALL)
     d = tmp_path / "fig4"
-    assert sorted(p.name for p in d.iterdir()) == ["config.json", "curves.csv", "curves.png", "metrics.json", "runs", "tables"]
+    assert sorted(p.name for p in d.iterdir() if p.name != ".lock") == ["config.json", "curves.csv", "curves.png", "metrics.json", "runs", "tables"]
     arms, curves = read_curves_csv(d / "curves.csv")
     assert arms == ("source", "target", "baseline") == result.arms
     assert np.array_equal(curves, result.curves)

@@ -26,6 +26,9 @@ def _render_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", metavar="OUT", help=".png or .gif (default: text on standard output)")
 
 
+_MAX_FRAMES = 10_000  # frames of a rendered GIF, each kept in memory until it is encoded
+
+
 def _label(model: object, name: str) -> str:
     sign = model.sign(name)  # type: ignore[attr-defined]
     return sign.label.value if sign.label is not None else name
@@ -61,6 +64,11 @@ def _render(args: argparse.Namespace) -> int:
     world = ForagingWorld(observer.layout, PyStream(args.seed), observer.actions.moves)
     chooser = PyStream(args.seed + 1)
     steps = args.steps if args.steps is not None else (300 if suffix == ".gif" else 0)
+    if suffix == ".gif" and steps > _MAX_FRAMES:
+        raise ConfigurationError(f"--steps {steps}: a GIF of more than {_MAX_FRAMES} frames is refused")
+    from semiotics.model.settings import check_limit
+
+    check_limit("--steps", steps, "max_steps")
     frames = [rgb_array(world.grid, world.agent, observer.layout)] if suffix == ".gif" else []
     food = 0
     for _ in range(steps):
@@ -105,6 +113,8 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--episode", type=int, metavar="N")
     p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (results do not depend on it)")
     p.add_argument("--resume", action="store_true", help="keep completed runs of an interrupted run and do the rest")
+    p.add_argument("--strict", action="store_true", help="with --resume: refuse a damaged or foreign run file instead of computing it again")
+    p.add_argument("--force-jobs", action="store_true", help="allow more --jobs than the machine has CPUs")
     p.add_argument("--save-tables", action="store_true", help="also write the final tables to DIR/NAME/tables/")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary")
 
@@ -143,11 +153,11 @@ def _default_file() -> Path:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from semiotics.learning.budget import check_jobs
     from semiotics.learning.experiment import ExperimentInterrupted, run_experiment
     from semiotics.model import load
 
-    if args.jobs <= 0:
-        raise ConfigurationError("--jobs must be positive")
+    check_jobs(args.jobs, args.force_jobs)
     path = Path(args.file) if args.file else _default_file()
     model = load(path)
     names = args.experiment or [e.name for e in model.experiments]
@@ -165,7 +175,7 @@ def _run(args: argparse.Namespace) -> int:
         try:
             result = run_experiment(model, name, out=args.out, jobs=args.jobs, resume=args.resume,
                                     save_tables=args.save_tables, progress=_Progress(name, steps, arms, show),
-                                    **overrides)
+                                    strict=args.strict, warn=_warn, **overrides)
         except ExperimentInterrupted as err:
             sys.stderr.write("\n" + err.render() + "\n")
             return 130
@@ -180,6 +190,10 @@ def _run(args: argparse.Namespace) -> int:
                           "asymptote baseline", "transfer ratio", "P(target > baseline)")))
         out(f"(means with 95% t intervals over runs; outputs in {args.out}/)\n")
     return 0
+
+
+def _warn(message: str) -> None:
+    sys.stderr.write(f"warning: {message}\n")
 
 
 def _ci(summary: dict[str, float], digits: int = 1) -> str:
@@ -245,6 +259,8 @@ def _transfer(args: argparse.Namespace) -> int:
     from semiotics.model import load
     from semiotics.worlds.rng import run_seeds
 
+    if args.seed < 0:
+        raise ConfigurationError(f"--seed must be >= 0, not {args.seed}")
     model = load(Path(args.file))
     if not model.worlds and args.world is None:
         raise ConfigurationError(f"{args.file} has no world block; the agents' alphabets need one")
@@ -269,6 +285,12 @@ def _transfer(args: argparse.Namespace) -> int:
     else:
         init = np.zeros((len(qs), *shape))
     result = np.stack([transfer(q, c, mapping, args.method, init[i]) for i, (q, c) in enumerate(zip(qs, cs, strict=True))])
+    if not np.isfinite(result).all():
+        from semiotics.errors import DataError
+        from semiotics.positions import Position
+
+        raise DataError("the transferred table holds values that are not finite", Position(str(args.table), 0, 0),
+                        "the source's values are too large to average")
     counts = np.zeros(result.shape, dtype=np.int64)
     if table.runs is None:
         result, counts = result[0], counts[0]
@@ -290,6 +312,28 @@ _REPORT_ROWS = (("jumpstart", "jumpstart (food, 1st episode)"), ("asymptote", "a
                 ("total", "total food"), ("time_to_threshold", "time to threshold (episodes)"))
 
 
+def _check_metrics(metrics: object) -> None:
+    """Raise TypeError or KeyError unless ``metrics`` has every number the report prints."""
+    def number(value: object) -> None:
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise TypeError(f"{value!r} is not a number")
+
+    def summary(s: object) -> None:
+        if not isinstance(s, dict):
+            raise TypeError(f"{type(s).__name__} is not a metric summary")
+        for k in ("mean", "ci_low", "ci_high", "boot_low", "boot_high", "iqm"):
+            number(s[k])
+
+    if not isinstance(metrics, dict):
+        raise TypeError("target_vs_baseline is not an object")
+    number(metrics["threshold"])
+    for arm in ("target", "baseline"):
+        for key, _ in _REPORT_ROWS:
+            summary(metrics[arm][key])
+    summary(metrics["transfer_ratio"])
+    summary(metrics["probability_of_improvement"])
+
+
 def _report(args: argparse.Namespace) -> int:
     import json
 
@@ -298,9 +342,11 @@ def _report(args: argparse.Namespace) -> int:
     for d in args.dirs:
         path = Path(d) / "metrics.json"
         try:
-            metrics = json.loads(path.read_text())["target_vs_baseline"]
-        except (OSError, ValueError, KeyError) as err:
-            raise ConfigurationError(f"cannot read {path}: {err}") from None
+            metrics = json.loads(path.read_text(encoding="utf-8"))["target_vs_baseline"]
+            _check_metrics(metrics)
+        except (OSError, ValueError, KeyError, TypeError, RecursionError) as err:
+            raise ConfigurationError(f"cannot read {path}: not the metrics of an experiment "
+                                     f"({type(err).__name__}: {str(err)[:100]})") from None
 
         def cell(s: dict[str, float], digits: int = 1) -> str:
             return (f"{s['mean']:.{digits}f} [{s['ci_low']:.{digits}f}, {s['ci_high']:.{digits}f}] "

@@ -29,6 +29,10 @@ def _check(args: argparse.Namespace) -> int:
         try:
             model = load(Path(file))
             interpretation = evaluate(model, provenance=False)  # safety, stratification, arities
+            from semiotics.learning.budget import check_experiment
+
+            for spec in model.experiments:  # the limits a run would pass, before it runs
+                check_experiment(interpretation, spec)
             meanings = _meanings(interpretation)
         except SemioticsError as err:
             sys.stderr.write(err.render() + "\n")

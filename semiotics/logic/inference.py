@@ -14,9 +14,9 @@ from importlib import resources
 from typing import TYPE_CHECKING, Any
 
 from semiotics.errors import SemioticsError
-from semiotics.limits import current_limits
 from semiotics.grammar.parser import parse, parse_lone_atom
 from semiotics.grammar.syntax import Atom, Clause, Comparison, Const, Negation, Text, Var, format_value
+from semiotics.limits import current_limits
 from semiotics.logic.datalog import (
     Database,
     check_arities,

@@ -19,7 +19,6 @@ from semiotics.errors import (
     SignReferenceError,
 )
 from semiotics.grammar.parser import parse
-from semiotics.limits import current_limits, how_to_raise
 from semiotics.grammar.syntax import (
     Block,
     CellPercept,
@@ -33,6 +32,7 @@ from semiotics.grammar.syntax import (
     SignDecl,
     Statement,
 )
+from semiotics.limits import current_limits, how_to_raise
 from semiotics.model.settings import (
     did_you_mean,
     experiment_from_block,

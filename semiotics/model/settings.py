@@ -13,8 +13,8 @@ from typing import Any
 
 from semiotics.errors import ConfigurationError, SemioticsError
 from semiotics.grammar.syntax import Block, Call, Const, Setting, SettingValue, Text, Word
-from semiotics.model.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, WorldSpec
 from semiotics.limits import FLOAT_LIMIT, current_limits, how_to_raise
+from semiotics.model.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, WorldSpec
 from semiotics.positions import Position
 
 __all__ = [
