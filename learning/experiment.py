@@ -42,6 +42,7 @@ from semiotics.learning.train import Budget, Result, initial_tables, train
 from semiotics.learning.transfer import aggregate, symmetrize, transfer
 from semiotics.limits import INT64_MAX
 from semiotics.logic.inference import evaluate
+from semiotics.model.settings import check_limit
 from semiotics.model.specs import ExperimentSpec
 from semiotics.network.mapping import build_mapping
 from semiotics.network.symmetry import symmetry_images
@@ -105,6 +106,8 @@ def _resolve(model: Model, name: str, overrides: dict[str, Any]) -> ExperimentSp
             raise ConfigurationError(f"{key} must be {'>= 0' if key == 'seed' else 'positive'}, not {value!r}")
         if key == "seed" and value > INT64_MAX:
             raise ConfigurationError(f"seed must fit in 64 bits, not {value}")
+        if key in ("steps", "runs"):
+            check_limit(key, int(value), f"max_{key}")
     resolved = replace(spec, **clean)
     check_budget(resolved)
     return resolved

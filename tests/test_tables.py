@@ -88,3 +88,121 @@ def test_a_failed_save_leaves_the_old_file(tmp_path, result, monkeypatch):
         save_result(path, result, run=1)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.npz"]
+
+
+# ---- hostile files: every one a DataError naming the file, before any large allocation ----
+
+TYPEB = {"agent": "typeB", "sensors": ("S1", "S2", "S3", "S4", "S5"),
+         "alphabets": (("agent",),) + (("food", "obstacle", "empty"),) * 4}
+SHAPE = (1, 3, 3, 3, 3, 5)
+
+
+def npy_bytes(array=None, header=None, extra=b""):
+    import io
+
+    buffer = io.BytesIO()
+    if header is not None:
+        np.lib.format.write_array_header_1_0(buffer, header)
+    else:
+        np.lib.format.write_array(buffer, array, allow_pickle=False)
+    return buffer.getvalue() + extra
+
+
+def craft(path, members):
+    import zipfile
+
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return path
+
+
+def meta_npy(**changes):
+    import json
+
+    meta = {"format": "semiotics-table-1", "agent": TYPEB["agent"], "sensors": list(TYPEB["sensors"]),
+            "alphabets": [list(a) for a in TYPEB["alphabets"]], **changes}
+    return npy_bytes(np.array(json.dumps(meta)))
+
+
+def refused(path, match):
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        with pytest.raises(DataError, match=match) as info:
+            load_table(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert str(path) in info.value.render()
+    assert peak < 64 * 1024**2  # nothing near the claimed size was allocated
+    return info.value
+
+
+def test_a_header_claiming_huge_arrays_is_refused_before_reading(tmp_path):
+    huge = {"descr": "<f8", "fortran_order": False, "shape": (10**12,)}
+    path = craft(tmp_path / "huge.npz", {"q.npy": npy_bytes(header=huge),
+                                         "counts.npy": npy_bytes(header={**huge, "descr": "<i8"}),
+                                         "meta.npy": meta_npy()})
+    refused(path, r"q has shape \(1000000000000,\)")
+    many = {"descr": "<f8", "fortran_order": False, "shape": (10**7, *SHAPE)}
+    many_counts = {**many, "descr": "<i8"}
+    path = craft(tmp_path / "many.npz", {"q.npy": npy_bytes(header=many), "counts.npy": npy_bytes(header=many_counts),
+                                         "meta.npy": meta_npy()})
+    refused(path, "holds 10000000 runs, above the limit max_runs")
+
+
+def test_a_zip_bomb_is_refused_from_the_zip_directory(tmp_path):
+    q = np.zeros((2, *SHAPE))
+    bomb = npy_bytes(q, extra=b"\0" * (8 * 1024**2))
+    path = craft(tmp_path / "bomb.npz", {"q.npy": bomb, "counts.npy": npy_bytes(np.zeros((2, *SHAPE), np.int64)),
+                                         "meta.npy": meta_npy()})
+    assert path.stat().st_size < 100_000
+    refused(path, r"q.npy holds 8395216 bytes once decompressed, but its header declares 6480 bytes")
+
+
+def test_deep_or_large_json_descriptions_are_refused(tmp_path):
+    deep = npy_bytes(np.array('{"a": ' * 100_000 + "1" + "}" * 100_000))
+    arrays = {"q.npy": npy_bytes(np.zeros(SHAPE)), "counts.npy": npy_bytes(np.zeros(SHAPE, np.int64))}
+    refused(craft(tmp_path / "deep.npz", {**arrays, "meta.npy": deep}), "JSON nested more than 32 deep")
+    large = meta_npy(padding="x" * (2 * 1024**2))
+    refused(craft(tmp_path / "large.npz", {**arrays, "meta.npy": large}), "larger than the limit of 1048576 bytes")
+    listed = npy_bytes(np.array("[1, 2]"))
+    refused(craft(tmp_path / "list.npz", {**arrays, "meta.npy": listed}), "a JSON object was expected")
+
+
+def test_a_npy_renamed_npz_and_a_non_zip_are_named_plainly(tmp_path):
+    renamed = tmp_path / "q.npz"
+    np.save(tmp_path / "q.npy", np.zeros(SHAPE))
+    (tmp_path / "q.npy").rename(renamed)
+    error = refused(renamed, r"a \.npy array, not a \.npz table")
+    assert "allow_pickle" not in error.render()
+    text = tmp_path / "text.npz"
+    text.write_text("hello")
+    error = refused(text, "not a .npz table")
+    assert "arrays of Python objects" not in error.render()
+
+
+def test_zero_runs_and_values_that_overflow_are_refused(tmp_path):
+    path = tmp_path / "empty.npz"
+    save_table(path, np.zeros((0, *SHAPE)), np.zeros((0, *SHAPE), np.int64), **TYPEB)
+    refused(path, "holds no runs")
+    save_table(path, np.full(SHAPE, 1e308), np.ones(SHAPE, np.int64), **TYPEB)
+    refused(path, r"beyond \+-1e\+300, which overflow when averaged")
+    save_table(path, np.full(SHAPE, np.nan), np.ones(SHAPE, np.int64), **TYPEB)
+    refused(path, "not finite")
+    save_table(path, np.zeros(SHAPE), np.full(SHAPE, 2**62, np.int64), **TYPEB)
+    refused(path, "above 2\\^53")
+
+
+def test_truncated_and_flipped_tables_are_damaged_files(tmp_path, result):
+    path = tmp_path / "t.npz"
+    save_result(path, result)
+    data = path.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])
+    refused(tmp_path / "cut.npz", "not a .npz table|damaged table file")
+    flipped = bytearray(data)
+    flipped[len(data) // 3] ^= 0xFF
+    (tmp_path / "flip.npz").write_bytes(bytes(flipped))
+    refused(tmp_path / "flip.npz", "damaged table file|not a .npz table|q holds|counts holds")

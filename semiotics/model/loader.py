@@ -72,8 +72,8 @@ def read_source(path: Path, shown: str, position: Position | None = None) -> str
     except OSError as err:
         raise SemioticsError(f"{shown}: cannot read: {err.strerror or err}", position) from None
     if not stat.S_ISREG(info.st_mode):
-        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
-        raise SignReferenceError(f"{shown}: cannot read {kind}", position, "give a .sign text file")
+        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file (a device, FIFO or socket)"
+        raise SignReferenceError(f"{shown}: cannot read: {kind}", position, "give a .sign text file")
     try:
         with path.open("rb") as handle:
             data = handle.read(limit + 1)
