@@ -25,6 +25,7 @@ import re
 import shutil
 import warnings
 import zipfile
+import zlib
 from collections.abc import Callable
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass, field, replace
@@ -315,7 +316,7 @@ def _load_run(path: Path, index: int, seed: int, key: str, expected: dict[str, t
             return data
     except DataError:
         raise
-    except (OSError, ValueError, TypeError, EOFError, KeyError, zipfile.BadZipFile, RuntimeError) as err:
+    except (OSError, ValueError, TypeError, EOFError, KeyError, zipfile.BadZipFile, zlib.error, RuntimeError) as err:
         raise bad(f"damaged run file ({type(err).__name__}: {str(err)[:120]})") from None
 
 

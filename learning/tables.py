@@ -15,6 +15,7 @@ import json
 import math
 import os
 import zipfile
+import zlib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -198,7 +199,8 @@ def load_table(path: str | os.PathLike[str], observer: Observer | None = None) -
         raise
     except RecursionError:
         raise _fail(shown, "damaged table description: nested too deeply") from None
-    except (ValueError, OSError, zipfile.BadZipFile, EOFError, KeyError, NotImplementedError, RuntimeError) as err:
+    except (ValueError, OSError, zipfile.BadZipFile, zlib.error, EOFError, KeyError, NotImplementedError,
+            RuntimeError) as err:
         raise _fail(shown, f"damaged table file: {type(err).__name__}: {str(err)[:200]}") from None
 
 

@@ -1,0 +1,282 @@
+"""Fuzzing: mutated and random input accepted only with the project's own errors.
+
+Text is driven through ``load``, ``evaluate``, the semantic network, the
+``format`` round trip, observers and mappings; crafted ``.npz`` files through
+``load_table`` and ``transfer``. Any exception that is not a
+:class:`~semiotics.errors.SemioticsError` fails, and so does a formatted model
+that does not load back equal.
+
+A few seconds by default; ``SEMIOTICS_FUZZ_EXAMPLES=30000`` runs that many
+inputs per test (``SEMIOTICS_FUZZ_SEED`` picks another sequence of them).
+"""
+
+import contextlib
+import io
+import json
+import os
+import tempfile
+import zipfile
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import strategies as st
+from semiotics.learning.tables import load_table, save_table
+from semiotics.learning.transfer import transfer
+from semiotics.worlds.observe import build_observer
+
+from semiotics import SemioticsError, load
+from semiotics.limits import Limits, use_limits
+from semiotics.logic.inference import evaluate
+from semiotics.model.formatting import format_model
+from semiotics.network.graph import build_network
+from semiotics.network.mapping import build_mapping
+from tests.conftest import PAPER, ROOT
+
+EXAMPLES = int(os.environ.get("SEMIOTICS_FUZZ_EXAMPLES", "40"))
+FUZZ = settings(max_examples=EXAMPLES, deadline=None, database=None, derandomize=False,
+                suppress_health_check=list(HealthCheck))
+SEED = int(os.environ.get("SEMIOTICS_FUZZ_SEED", "10"))
+#: Small limits, so that a mutated file asking for much fails fast instead of running long.
+LIMITS = Limits(max_facts=200_000, max_table_entries=2_000_000, max_grid_cells=100_000, max_memory=512 * 1024**2)
+#: What each test saw: inputs tried, and how far each got.
+SEEN: Counter[str] = Counter()
+
+SEEDS = [
+    PAPER.read_text(),
+    (ROOT / "examples" / "beyond.sign").read_text(),
+    'sign S1 { percept cell(0, 0) }\nsign a { percept S1 }\nworld w { size 3 x 3; food 1 }\n'
+    'sign agent { name "@" } sign food { name "F" } sign obstacle { name "#" } sign empty { name "0" }\n',
+    "edge(a, b). edge(b, c). path(?x, ?y) :- edge(?x, ?y).\npath(?x, ?z) :- edge(?x, ?y), path(?y, ?z).\n"
+    "query path(a, ?z).\nq(?x) :- path(?x, ?y), not edge(?y, ?x), ?x != ?y.\n",
+]
+
+TOKENS = [
+    "sign", "query", "include", "world", "learner", "experiment", "name", "percept", "meaning", "action",
+    "cell", "position", "not", "move", "with", "from", "x", "S1", "S2", "S9", "typeA", "typeB", "xy", "food",
+    "obstacle", "empty", "agent", "paper", "greedy", "soft", "fig4", "size", "border", "food_sign", "init",
+    "uniform", "constant", "zeros", "steps", "runs", "episode", "seed", "sources", "aggregate", "mapping",
+    "by_cell", "symmetry", "rotations", "dihedral", "unmatched", "broadcast", "counting", "policy", "softmax",
+    "0", "1", "-1", "3", "15", "1000000", "-9223372036854775809", "9223372036854775807", "9" * 4400,
+    "1e400", "-1e400", "1e308", "1e-400", "0.5", "2.0e10", "(", ")", "{", "}", ",", ".", ";", ":-", ":", "?x",
+    "?y", "?", "=", "!=", "<", ">=", "-", '"@"', '"F"', '"\\q"', '"', "#", "\n", " ", "\t", "é", "\x00",
+    'include "other.sign"', 'include "/etc/passwd"', 'include "../up.sign"', 'include "self.sign"',
+    "cell(1000000, 0)", "size 100000 x 100000", "init uniform(0, 1e400)", "init constant(1e300)",
+    "f(" * 40 + "1" + ")" * 40, "pair(?x, ?y) :- n(?x), n(?y).", "sign(?x)", "p(1e400).",
+    'from "t.npz"', "centre_shows_contents.", "is_a(wall, obstacle).", "vocabulary(S2, food).",
+]
+
+
+@st.composite
+def mutated_text(draw):
+    """A seed text with a few edits: deletions, duplications, insertions, swaps; or random text."""
+    if draw(st.integers(0, 9)) == 0:
+        return draw(st.text(max_size=300))
+    text = draw(st.sampled_from(SEEDS))
+    for _ in range(draw(st.integers(1, 6))):
+        n = len(text)
+        a = draw(st.integers(0, n))
+        b = draw(st.integers(a, min(n, a + draw(st.sampled_from([1, 5, 40, 400])))))
+        kind = draw(st.integers(0, 3))
+        if kind == 0:
+            text = text[:a] + text[b:]
+        elif kind == 1:
+            text = text[:b] + text[a:b] + text[b:]
+        elif kind == 2:
+            text = text[:a] + draw(st.sampled_from(TOKENS)) + text[a:]
+        else:
+            text = text[:a] + draw(st.sampled_from(TOKENS)) + text[b:]
+    return text
+
+
+@contextlib.contextmanager
+def fuzz_folder():
+    """A working folder with files that includes may name."""
+    with tempfile.TemporaryDirectory() as folder:
+        here = Path(folder)
+        (here / "other.sign").write_text('sign extra { name "E" }\nextra_fact(1).\n')
+        (here / "self.sign").write_text('include "self.sign"\n')
+        (here / "sub").mkdir()
+        (here / "sub" / "up.sign").write_text("p(1).\n")
+        before = os.getcwd()
+        os.chdir(here)
+        try:
+            with use_limits(LIMITS):
+                yield here
+        finally:
+            os.chdir(before)
+
+
+def drive_text(text: str) -> str:
+    """Every stage the text can reach; the name of the last stage reached."""
+    try:
+        model = load(text, name="fuzz.sign")
+    except SemioticsError:
+        return "refused by load"
+    build_network(model)
+    formatted = format_model(model)
+    again = load(formatted, name="formatted.sign")
+    assert again == model, f"format round trip changed the model:\n{formatted}"
+    try:
+        interpretation = evaluate(model)
+    except SemioticsError:
+        return "refused by evaluate"
+    agents = [s.name for s in model.signs_of_kind("agent")][:4]
+    for world in model.worlds[:2]:
+        for agent in agents:
+            with contextlib.suppress(SemioticsError):
+                build_observer(interpretation, agent, world)
+    for source in agents:
+        for target in agents:
+            for kind in ("by_name", "by_cell"):
+                with contextlib.suppress(SemioticsError):
+                    build_mapping(interpretation, source, target, mapping=kind, unmatched="broadcast")
+    return "evaluated"
+
+
+@seed(SEED)
+@FUZZ
+@given(mutated_text())
+def _fuzz_text(text):
+    with fuzz_folder():
+        SEEN["text inputs"] += 1
+        SEEN["text " + drive_text(text)] += 1
+
+
+def _report(kind: str) -> None:
+    """Print what was tried (shown with -s), and append it to $SEMIOTICS_FUZZ_REPORT when set."""
+    line = f"fuzz {kind}: " + ", ".join(f"{k} {v}" for k, v in sorted(SEEN.items()) if k.startswith(kind))
+    print(line)
+    report = os.environ.get("SEMIOTICS_FUZZ_REPORT")
+    if report:
+        with open(report, "a", encoding="utf-8") as handle:
+            handle.write(line + "\n")
+
+
+def test_fuzzed_text_meets_only_our_errors():
+    before = SEEN["text inputs"]
+    _fuzz_text()
+    # Hypothesis stops at the first failure; without one, every example ran.
+    assert SEEN["text inputs"] - before >= EXAMPLES
+    _report("text")
+
+
+# ---- tables ----------------------------------------------------------------------------
+
+_MODEL = load(PAPER)
+_INTERPRETATION = evaluate(_MODEL)
+_SOURCE = build_observer(_INTERPRETATION, "typeA", _MODEL.world("paper"))
+_MAPPING = build_mapping(_INTERPRETATION, "typeA", "typeB")
+_SHAPE = (*_SOURCE.shape, 5)
+_META = {"format": "semiotics-table-1", "agent": "typeA", "sensors": list(_SOURCE.sensors),
+         "alphabets": [list(a) for _, a in _SOURCE.axes]}
+
+
+def _valid_bytes(runs: int | None, compressed: bool) -> bytes:
+    shape = _SHAPE if runs is None else (runs, *_SHAPE)
+    rng = np.random.default_rng(runs or 0)
+    if not compressed:  # stored members: a flipped byte often leaves a readable archive
+        buffer = io.BytesIO()
+        np.savez(buffer, q=rng.random(shape), counts=rng.integers(0, 5, shape), meta=np.array(json.dumps(_META)))
+        return buffer.getvalue()
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "t.npz"
+        save_table(path, rng.random(shape), rng.integers(0, 5, shape), agent="typeA", sensors=_SOURCE.sensors,
+                   alphabets=tuple(a for _, a in _SOURCE.axes))
+        return path.read_bytes()
+
+
+_VALID = {(runs, compressed): _valid_bytes(runs, compressed) for runs in (None, 2) for compressed in (True, False)}
+
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4),
+    max_leaves=20,
+)
+dtypes = st.sampled_from(["<f8", "<f4", "<i8", "<i4", "|b1", "<c16", "<U3", "|u1"])
+shapes = st.sampled_from([_SHAPE, (1, *_SHAPE), (2, *_SHAPE), (0, *_SHAPE), _SHAPE[:-1], (3,), (), (2, 3, 5),
+                          (*_SHAPE[:-1], 4)])
+fills = st.sampled_from([0.0, 1.0, -3.5, 1e300, -1e308, 1e308, float("inf"), float("nan"), 2**62])
+
+
+@st.composite
+def crafted_table(draw):
+    """The bytes of a ``.npz`` file: a valid table with bytes changed, or arrays and meta of any kind."""
+    if draw(st.booleans()):
+        data = bytearray(_VALID[draw(st.sampled_from(list(_VALID)))])
+        for _ in range(draw(st.integers(1, 5))):
+            at = draw(st.integers(0, len(data) - 1))
+            kind = draw(st.integers(0, 2))
+            if kind == 0:
+                data[at] ^= draw(st.integers(1, 255))
+            elif kind == 1:
+                del data[at:]
+                if not data:
+                    break
+            else:
+                data[at:at] = draw(st.binary(min_size=1, max_size=16))
+        return bytes(data)
+    members: dict[str, bytes] = {}
+    plausible = draw(st.booleans())  # right dtypes and shapes: only the values vary
+    runs = draw(st.sampled_from([None, 1, 2]))
+    for name in ("q", "counts"):
+        if draw(st.integers(0, 9)) == 0:
+            continue
+        if plausible:
+            dtype = "<f8" if name == "q" else "<i8"
+            shape = _SHAPE if runs is None else (runs, *_SHAPE)
+        else:
+            dtype, shape = draw(dtypes), draw(shapes)
+        fill = draw(fills)
+        with np.errstate(all="ignore"):
+            array = np.full(shape, fill).astype(dtype) if not dtype.startswith("<U") else np.full(shape, "ab")
+        buffer = io.BytesIO()
+        np.lib.format.write_array(buffer, array, allow_pickle=False)
+        members[f"{name}.npy"] = buffer.getvalue()
+    meta = dict(_META)
+    choice = draw(st.sampled_from([0, 0, 0, 1, 2, 3, 4]))
+    if choice == 1:
+        meta.pop(draw(st.sampled_from(sorted(meta))))
+    elif choice == 2:
+        meta[draw(st.sampled_from(sorted(meta)))] = draw(json_values)
+    elif choice == 3:
+        meta = draw(json_values)  # type: ignore[assignment]
+    text = json.dumps(meta) if choice != 4 else "[" * draw(st.integers(1, 50_000))
+    buffer = io.BytesIO()
+    np.lib.format.write_array(buffer, np.array(text), allow_pickle=False)
+    members[draw(st.sampled_from(["meta.npy", "meta.npy", "meta.npy", "other.npy"]))] = buffer.getvalue()
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", draw(st.sampled_from([zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED]))) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return out.getvalue()
+
+
+@seed(SEED)
+@FUZZ
+@given(crafted_table())
+def _fuzz_tables(data):
+    SEEN["table inputs"] += 1
+    with tempfile.TemporaryDirectory() as folder, use_limits(LIMITS):
+        path = Path(folder) / "t.npz"
+        path.write_bytes(data)
+        try:
+            table = load_table(path, _SOURCE)
+        except SemioticsError:
+            SEEN["table refused"] += 1
+            return
+        qs = table.q if table.runs is not None else table.q[None]
+        cs = table.counts if table.runs is not None else table.counts[None]
+        for q, counts in zip(qs, cs, strict=True):
+            for method in ("average", "weighted"):
+                result = transfer(q, counts, _MAPPING, method)
+                assert np.isfinite(result).all(), "a table that loads must transfer to finite values"
+        SEEN["table transferred"] += 1
+
+
+def test_crafted_tables_meet_only_our_errors():
+    before = SEEN["table inputs"]
+    _fuzz_tables()
+    assert SEEN["table inputs"] - before >= EXAMPLES
+    _report("table")
