@@ -31,6 +31,7 @@ from semiotics.learning.engine import (
     advance,
     begin,
 )
+from semiotics.model.settings import check_episodes, check_limit
 from semiotics.model.specs import InitSpec, LearnerSpec, WorldSpec
 from semiotics.worlds.grid import Generated, generate
 from semiotics.worlds.kernels import Worlds
@@ -80,11 +81,14 @@ class Budget:
     episode: int = 1000
 
     def check(self) -> None:
-        """Raise :class:`ConfigurationError` unless every number is a positive integer."""
+        """Raise :class:`ConfigurationError` unless every number is a positive integer within the limits."""
         for name in ("steps", "runs", "episode"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
                 raise ConfigurationError(f"{name} must be a positive integer, not {value!r}")
+        check_limit("steps", int(self.steps), "max_steps")
+        check_limit("runs", int(self.runs), "max_runs")
+        check_episodes(int(self.steps), int(self.episode))
 
     @property
     def episodes(self) -> int:

@@ -68,12 +68,51 @@ TOKENS = [
 ]
 
 
+NUMBERS = st.one_of(
+    st.integers(-(2**70), 2**70).map(str), st.sampled_from(["9" * 4400, "-9223372036854775809", "1e400", "-1e400",
+                                                          "1e308", "-0.0", "1e-400", "4.9e-324", "0", "15"]),
+    st.floats(allow_nan=False, allow_infinity=False).map(repr),
+)
+NAMES = st.sampled_from(["S1", "S2", "S9", "typeA", "typeB", "xy", "food", "sign", "cell", "x", "agent", "new"])
+VALUES = st.one_of(NUMBERS, NAMES, st.text(alphabet='ab"\\\n\t@é ', max_size=6).map(lambda t: '"' + t + '"'))
+
+
+@st.composite
+def hostile_statement(draw):
+    """One statement in the language, with a hostile value where the grammar takes one."""
+    n, v = draw(NUMBERS), draw(VALUES)
+    depth = draw(st.sampled_from([1, 2, 30, 33, 2000]))
+    return draw(st.sampled_from([
+        f"p({v}, {draw(VALUES)}).", f"sign new {{ percept cell({n}, {draw(NUMBERS)}) }}",
+        f"sign newact {{ action move({n}, {draw(NUMBERS)}) }}", f"world w2 {{ size {n} x {draw(NUMBERS)} }}",
+        f"learner l2 {{ init uniform({n}, {draw(NUMBERS)}) }}", f"learner l3 {{ init constant({n}) }}",
+        f"learner l4 {{ temperature {n}; epsilon {draw(NUMBERS)} }}", f"world w3 {{ food {n}; obstacles {v} }}",
+        "learner l5 { init " + "f(" * depth + "1" + ")" * depth + " }", f"q(?x) :- p(?x), ?x < {v}.",
+        f"experiment e2 {{ world paper; source typeA with greedy; target typeB with greedy; steps {n}; runs {v} }}",
+        f"query p({v}, ?y).", f"sign T{draw(st.integers(0, 40))} {{ percept cell({n}, 0) }}",
+        "sign wide { percept " + ", ".join(f"S{1 + i % 9}" for i in range(draw(st.integers(1, 40)))) + " }",
+        f"is_a({draw(NAMES)}, {draw(NAMES)}).", f"vocabulary({draw(NAMES)}, {draw(NAMES)}).",
+        _many_sensors(draw(st.integers(1, 40)), draw(st.integers(1, 3))),
+    ]))
+
+
+def _many_sensors(count: int, reach: int) -> str:
+    """``count`` new sensors within ``reach`` cells, and an agent with all of them."""
+    cells = [(dx, dy) for dx in range(-reach, reach + 1) for dy in range(-reach, reach + 1)]
+    signs = "".join(f"sign U{i} {{ percept cell({cells[i % len(cells)][0]}, {i // len(cells)}) }}\n"
+                    for i in range(count))
+    return signs + "sign many { percept " + ", ".join(f"U{i}" for i in range(count)) + " }"
+
+
 @st.composite
 def mutated_text(draw):
-    """A seed text with a few edits: deletions, duplications, insertions, swaps; or random text."""
+    """A seed text with a few edits (deletions, duplications, insertions, swaps, hostile
+    statements), or random text."""
     if draw(st.integers(0, 9)) == 0:
         return draw(st.text(max_size=300))
     text = draw(st.sampled_from(SEEDS))
+    if draw(st.booleans()):
+        return text + "\n" + "\n".join(draw(st.lists(hostile_statement(), min_size=1, max_size=3))) + "\n"
     for _ in range(draw(st.integers(1, 6))):
         n = len(text)
         a = draw(st.integers(0, n))

@@ -175,3 +175,12 @@ def test_devices_and_fifos_as_the_main_file_exit_at_once(tmp_path):
         done = subprocess.run([sys.executable, "-m", "semiotics", "check", target], capture_output=True,
                               text=True, timeout=60, cwd=ROOT)
         assert done.returncode == 1 and "not a regular file" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_generates_refuses_to_walk_a_table_beyond_the_limit(capsys, tmp_path):
+    sensors = "".join(f"sign T{i} {{ percept cell({i % 5 - 2}, {i // 5 - 3}) }}\n" for i in range(31))
+    agent = "sign huge { percept " + ", ".join(f"T{i}" for i in range(31)) + " }\n"
+    path = write(tmp_path / "wide.sign", PAPER.read_text() + sensors + agent)
+    code, _, err = run(capsys, "generates", path, "--source", "huge", "--target", "typeB", "--count",
+                       "--unmatched", "broadcast", "--mapping", "by_cell")
+    assert code == 1 and "the Q-table of 'huge' would have" in err

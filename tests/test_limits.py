@@ -146,3 +146,16 @@ def test_the_fact_budget_defaults_to_the_limit_in_force():
     with use_limits(Limits(max_facts=10_000)):
         with pytest.raises(LogicError, match="the limit is 10000"):
             evaluate(model)
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"steps": 10**15}, "'steps' 1000000000000000 is above the limit max_steps"),
+    ({"runs": 10**9}, "'runs' 1000000000 is above the limit max_runs"),
+    ({"steps": 10**9, "episode": 1}, "above the limit max_episodes"),
+])
+def test_train_checks_its_budget_before_allocating(paper_model, settings, message):
+    from semiotics.learning.train import train
+
+    arguments = {"steps": 1000, "runs": 1, "seed": 0, **settings}
+    with pytest.raises(ConfigurationError, match=message):
+        train(paper_model, "typeB", "greedy", "paper", **arguments)

@@ -74,13 +74,19 @@ def _alive(pid):
 
 def test_workers_die_when_their_parent_is_killed(tmp_path):
     proc, workers = _start(tmp_path)
-    assert workers and all(_alive(w) for w in workers)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=30)
-    deadline = time.monotonic() + 10
-    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not any(_alive(w) for w in workers)
+    try:
+        assert workers and all(_alive(w) for w in workers)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 10
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        survivors = [w for w in workers if _alive(w)]
+    finally:
+        for w in workers:  # never leave a process behind, even when the test fails
+            if _alive(w):
+                os.kill(w, signal.SIGKILL)
+    assert survivors == []
 
 
 def test_ctrl_c_reaches_the_parent_only_and_prints_no_worker_tracebacks(tmp_path):

@@ -128,6 +128,11 @@ def _generates(args: argparse.Namespace) -> int:
     if args.limit is not None and args.limit < 0:
         raise ConfigurationError("--limit must be >= 0")
     mapping = _mapping_of(args)
+    from semiotics.limits import check_table_entries
+
+    # The listings walk every state: agents whose tables are beyond the limit are refused first.
+    check_table_entries(args.source, (*mapping.source_shape, 5))
+    check_table_entries(args.target, (*mapping.target_shape, 5))
     if args.state is None:
         if not args.count:
             raise ConfigurationError("give --state READINGS, or --count for every target state")
