@@ -184,3 +184,27 @@ def test_generates_refuses_to_walk_a_table_beyond_the_limit(capsys, tmp_path):
     code, _, err = run(capsys, "generates", path, "--source", "huge", "--target", "typeB", "--count",
                        "--unmatched", "broadcast", "--mapping", "by_cell")
     assert code == 1 and "the Q-table of 'huge' would have" in err
+
+
+def test_two_real_writers_on_one_folder(capsys, tmp_path):
+    import signal
+    import time
+
+    argv = [sys.executable, "-m", "semiotics", "run", str(PAPER), "--experiment", "fig4", "--out", str(tmp_path),
+            "--runs", "2", "--episode", "1000", "-q"]
+    first = subprocess.Popen([*argv, "--steps", "60000", "--seed", "1"], cwd=ROOT,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lock = tmp_path / "fig4" / ".lock"
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (lock.exists() and lock.read_text().strip()):
+            time.sleep(0.01)
+        os.kill(first.pid, signal.SIGSTOP)  # hold the first writer inside its run, lock taken
+        assert first.poll() is None, "the first writer ended before it could be paused"
+        code, _, err = run(capsys, *argv[3:], "--steps", "2000", "--seed", "2")
+        assert code == 1
+        assert f"being written by another process (pid {first.pid})" in err
+    finally:
+        os.kill(first.pid, signal.SIGCONT)
+        out, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
