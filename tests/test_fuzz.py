@@ -181,11 +181,18 @@ def _fuzz_text(text):
     with fuzz_folder():
         SEEN["text inputs"] += 1
         SEEN["text " + drive_text(text)] += 1
+    _progress("text")
 
 
-def _report(kind: str) -> None:
+def _progress(kind: str) -> None:
+    """Every 1000 inputs of a long run, the counts so far (a failure stops the run at once)."""
+    if SEEN[f"{kind} inputs"] % 1000 == 0 and EXAMPLES > 1000:
+        _report(kind, "so far")
+
+
+def _report(kind: str, when: str = "done") -> None:
     """Print what was tried (shown with -s), and append it to $SEMIOTICS_FUZZ_REPORT when set."""
-    line = f"fuzz {kind}: " + ", ".join(f"{k} {v}" for k, v in sorted(SEEN.items()) if k.startswith(kind))
+    line = f"fuzz {kind} ({when}): " + ", ".join(f"{k} {v}" for k, v in sorted(SEEN.items()) if k.startswith(kind))
     print(line)
     report = os.environ.get("SEMIOTICS_FUZZ_REPORT")
     if report:
@@ -297,6 +304,7 @@ def crafted_table(draw):
 @given(crafted_table())
 def _fuzz_tables(data):
     SEEN["table inputs"] += 1
+    _progress("table")
     with tempfile.TemporaryDirectory() as folder, use_limits(LIMITS):
         path = Path(folder) / "t.npz"
         path.write_bytes(data)
