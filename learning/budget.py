@@ -11,12 +11,11 @@ from __future__ import annotations
 import os
 from typing import TYPE_CHECKING
 
-from semiotics.worlds.observe import Observer, build_observer
-
 from semiotics.errors import ConfigurationError
 from semiotics.limits import current_limits, how_to_raise
 from semiotics.model.settings import check_episodes, check_limit
 from semiotics.model.specs import ExperimentSpec
+from semiotics.worlds.observe import Observer, build_observer
 
 if TYPE_CHECKING:
     from semiotics.logic.inference import Interpretation

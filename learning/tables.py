@@ -24,8 +24,8 @@ import numpy as np
 
 from semiotics.errors import DataError
 from semiotics.files import atomic_write_bytes
-from semiotics.network.actions import PAPER_ACTIONS
 from semiotics.limits import FLOAT_LIMIT, check_table_entries, current_limits, how_to_raise
+from semiotics.network.actions import PAPER_ACTIONS
 from semiotics.positions import Position
 
 if TYPE_CHECKING:

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from semiotics.errors import ConfigurationError, DataError
-from semiotics.learning.workers import worker_pool
 from semiotics.learning.engine import (
     POLICY_ARGMAX,
     POLICY_SOFTMAX,
@@ -31,6 +30,7 @@ from semiotics.learning.engine import (
     advance,
     begin,
 )
+from semiotics.learning.workers import worker_pool
 from semiotics.model.settings import check_episodes, check_limit
 from semiotics.model.specs import InitSpec, LearnerSpec, WorldSpec
 from semiotics.worlds.grid import Generated, generate

@@ -6,11 +6,13 @@ import shutil
 
 import numpy as np
 import pytest
-from semiotics.learning.experiment import run_experiment
-from semiotics.learning.tables import save_result
-from semiotics.learning.train import train
 
 from semiotics import ConfigurationError, DataError, load
+from semiotics.learning.experiment import run_experiment
+from semiotics.learning.tables import save_result
+from semiotics.learning.train import Budget, train
+from semiotics.logic.inference import evaluate
+from semiotics.worlds.observe import build_observer
 from tests.conftest import PAPER
 
 SMALL = {"runs": 4, "steps": 2000, "episode": 500}
@@ -117,14 +119,19 @@ def test_a_missing_key_with_runs_present_is_an_error_not_a_wipe(model, clean, tm
     assert sorted(p.name for p in runs.iterdir()) == before
 
 
+def source_table(model, seed):
+    observer = build_observer(evaluate(model), "typeA", model.world("paper"))
+    return train(observer, model.learner("greedy"), Budget(2000, 1, 500), seed)
+
+
 def test_the_key_covers_the_source_table(model, tmp_path):
     table = tmp_path / "t.npz"
-    save_result(table, train(model, "typeA", "greedy", "paper", steps=2000, runs=1, seed=1), run=0)
+    save_result(table, source_table(model, 1), run=0)
     text = PAPER.read_text() + (f'\nexperiment from_table {{ world paper; source typeA with greedy from "{table}"\n'
                                 "  target typeB with greedy }\n")
     with_table = load(text, name="t.sign")
     run_experiment(with_table, "from_table", out=tmp_path / "out", **SMALL)
-    save_result(table, train(model, "typeA", "greedy", "paper", steps=2000, runs=1, seed=2), run=0)
+    save_result(table, source_table(model, 2), run=0)
     with pytest.raises(ConfigurationError, match="other tables; cannot resume"):
         run_experiment(with_table, "from_table", out=tmp_path / "out", resume=True, **SMALL)
 

@@ -22,16 +22,16 @@ from pathlib import Path
 import numpy as np
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
-from semiotics.learning.tables import load_table, save_table
-from semiotics.learning.transfer import transfer
-from semiotics.worlds.observe import build_observer
 
 from semiotics import SemioticsError, load
+from semiotics.learning.tables import load_table, save_table
+from semiotics.learning.transfer import transfer
 from semiotics.limits import Limits, use_limits
 from semiotics.logic.inference import evaluate
 from semiotics.model.formatting import format_model
 from semiotics.network.graph import build_network
 from semiotics.network.mapping import build_mapping
+from semiotics.worlds.observe import build_observer
 from tests.conftest import PAPER, ROOT
 
 EXAMPLES = int(os.environ.get("SEMIOTICS_FUZZ_EXAMPLES", "40"))
@@ -214,9 +214,9 @@ _MODEL = load(PAPER)
 _INTERPRETATION = evaluate(_MODEL)
 _SOURCE = build_observer(_INTERPRETATION, "typeA", _MODEL.world("paper"))
 _MAPPING = build_mapping(_INTERPRETATION, "typeA", "typeB")
-_SHAPE = (*_SOURCE.shape, 5)
+_SHAPE = (*_SOURCE.shape, len(_SOURCE.actions))
 _META = {"format": "semiotics-table-1", "agent": "typeA", "sensors": list(_SOURCE.sensors),
-         "alphabets": [list(a) for _, a in _SOURCE.axes]}
+         "alphabets": [list(a) for _, a in _SOURCE.axes], "actions": list(_SOURCE.actions.names)}
 
 
 def _valid_bytes(runs: int | None, compressed: bool) -> bytes:
@@ -229,7 +229,7 @@ def _valid_bytes(runs: int | None, compressed: bool) -> bytes:
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "t.npz"
         save_table(path, rng.random(shape), rng.integers(0, 5, shape), agent="typeA", sensors=_SOURCE.sensors,
-                   alphabets=tuple(a for _, a in _SOURCE.axes))
+                   alphabets=tuple(a for _, a in _SOURCE.axes), actions=_SOURCE.actions.names)
         return path.read_bytes()
 
 

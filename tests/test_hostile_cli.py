@@ -8,14 +8,15 @@ import sys
 
 import numpy as np
 import pytest
-from semiotics.learning.tables import save_table
 
 from semiotics.cli import main
+from semiotics.learning.tables import save_table
 from tests.conftest import PAPER, ROOT
 
 TYPEA_SHAPE = (1,) + (3,) * 8 + (5,)
 TYPEA = {"agent": "typeA", "sensors": tuple(f"S{i}" for i in range(1, 10)),
-         "alphabets": (("agent",),) + (("food", "obstacle", "empty"),) * 8}
+         "alphabets": (("agent",),) + (("food", "obstacle", "empty"),) * 8,
+         "actions": ("left", "right", "up", "down", "stay")}
 
 
 def run(capsys, *argv):

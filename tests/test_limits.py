@@ -3,12 +3,12 @@
 import os
 
 import pytest
-from semiotics.learning.budget import check_experiment, check_jobs
-from semiotics.worlds.observe import build_observer
 
 from semiotics import ConfigurationError, LogicError, SemioticsError, SignSyntaxError, load
+from semiotics.learning.budget import check_experiment, check_jobs
 from semiotics.limits import Limits, current_limits, use_limits
 from semiotics.logic.inference import evaluate
+from semiotics.worlds.observe import build_observer
 from tests.conftest import PAPER
 
 SENSORS = "".join(f"sign S{i} {{ percept cell({i % 5 - 2}, {i // 5 - 3}) }}\n" for i in range(31))
@@ -154,8 +154,9 @@ def test_the_fact_budget_defaults_to_the_limit_in_force():
     ({"steps": 10**9, "episode": 1}, "above the limit max_episodes"),
 ])
 def test_train_checks_its_budget_before_allocating(paper_model, settings, message):
-    from semiotics.learning.train import train
+    from semiotics.learning.train import Budget, train
 
-    arguments = {"steps": 1000, "runs": 1, "seed": 0, **settings}
+    observer = build_observer(evaluate(paper_model), "typeB", paper_model.world("paper"))
+    budget = Budget(**{"steps": 1000, "runs": 1, **settings})
     with pytest.raises(ConfigurationError, match=message):
-        train(paper_model, "typeB", "greedy", "paper", **arguments)
+        train(observer, paper_model.learner("greedy"), budget, 0)

@@ -93,7 +93,8 @@ def test_a_failed_save_leaves_the_old_file(tmp_path, result, monkeypatch):
 # ---- hostile files: every one a DataError naming the file, before any large allocation ----
 
 TYPEB = {"agent": "typeB", "sensors": ("S1", "S2", "S3", "S4", "S5"),
-         "alphabets": (("agent",),) + (("food", "obstacle", "empty"),) * 4}
+         "alphabets": (("agent",),) + (("food", "obstacle", "empty"),) * 4,
+         "actions": ("left", "right", "up", "down", "stay")}
 SHAPE = (1, 3, 3, 3, 3, 5)
 
 

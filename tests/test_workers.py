@@ -8,6 +8,7 @@ import textwrap
 import time
 
 import pytest
+
 from semiotics.learning.workers import worker_pool
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork and prctl are Linux's")

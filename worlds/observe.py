@@ -19,6 +19,7 @@ from semiotics.limits import check_table_entries
 from semiotics.model.settings import check_limit
 from semiotics.model.specs import WorldSpec
 from semiotics.network.actions import Actions, agent_actions
+from semiotics.positions import Position
 from semiotics.worlds.grid import Layout, make_layout
 from semiotics.worlds.kernels import Sensing
 from semiotics.worlds.objects import AGENT, BORDER, CODES, EMPTY, FOOD, INTERIOR, N_CODES
@@ -166,6 +167,7 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec,
     actions = agent_actions(interpretation, agent)
     if sign.coordinates:
         layout = make_layout(world, max(1, actions.reach))
+        _check_sizes(agent, (world.width, world.height, len(actions)), sign.position, layout, world)
         axes = (("x", tuple(str(x) for x in range(world.width))), ("y", tuple(str(y) for y in range(world.height))))
         return Observer(agent, axes, layout, np.zeros(0, np.int64), np.zeros((0, N_CODES), np.int64),
                         np.array([world.height, 1], np.int64), True, 0, actions, world,
@@ -218,13 +220,20 @@ def build_observer(interpretation: Interpretation, agent: str, world: WorldSpec,
                     f"it reads {', '.join(axis.alphabet)}; add reads({sensor}, {roles[code]}) or change the world's signs",
                 )
     shape = [len(a) for _, a in sensor_axes]
-    check_table_entries(agent, (*shape, 5), sign.position)  # before any array of that size
-    check_limit(f"cells of world {world.name} with the border and the sensors' reach", layout.padded_width * layout.padded_height, "max_grid_cells", world.position)
+    _check_sizes(agent, (*shape, len(actions)), sign.position, layout, world)  # before any array of that size
     offsets = np.array([dy * layout.padded_width + dx for dx, dy in cells], dtype=np.int64)
     strides = np.array([math.prod(shape[k + 1:]) for k in range(len(shape))], dtype=np.int64)
     arrival = sum(int(strides[k]) * delta for k, delta in centre_axes)
     return Observer(agent, tuple(sensor_axes), layout, offsets, lookup, strides, False, arrival, actions, world,
                     _allowed(interpretation, agent, world) if meaning else None)
+
+
+def _check_sizes(agent: str, table: tuple[int, ...], position: Position | None, layout: Layout,
+                 world: WorldSpec) -> None:
+    """The agent's table and the padded grid within the limits (semiotics.limits)."""
+    check_table_entries(agent, table, position)
+    check_limit(f"cells of world {world.name} with the border and the reach of sensors and moves",
+                layout.padded_width * layout.padded_height, "max_grid_cells", world.position)
 
 
 def _allowed(interpretation: Interpretation, agent: str, world: WorldSpec) -> np.ndarray | None:

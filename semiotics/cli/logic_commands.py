@@ -131,8 +131,8 @@ def _generates(args: argparse.Namespace) -> int:
     from semiotics.limits import check_table_entries
 
     # The listings walk every state: agents whose tables are beyond the limit are refused first.
-    check_table_entries(args.source, (*mapping.source_shape, 5))
-    check_table_entries(args.target, (*mapping.target_shape, 5))
+    check_table_entries(args.source, (*mapping.source_shape, len(mapping.source_actions)))
+    check_table_entries(args.target, (*mapping.target_shape, len(mapping.target_actions)))
     if args.state is None:
         if not args.count:
             raise ConfigurationError("give --state READINGS, or --count for every target state")
