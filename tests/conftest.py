@@ -1,3 +1,4 @@
+import os
 from pathlib import Path
 
 import pytest
@@ -5,6 +6,11 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data"
 PAPER = ROOT / "examples" / "paper.sign"
+
+# Fixtures under tests/data include the examples ("../../examples/paper.sign"): outside
+# their folder, so the examples folder is named as an include path (as --include-path does).
+os.environ["SEMIOTICS_INCLUDE_PATH"] = os.pathsep.join(
+    p for p in (os.environ.get("SEMIOTICS_INCLUDE_PATH", ""), str(ROOT / "examples")) if p)
 
 
 @pytest.fixture(scope="session")

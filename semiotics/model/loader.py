@@ -98,25 +98,30 @@ def _inside(path: Path, folder: Path) -> bool:
 
 def _include_target(statement: Include, here: Path, folders: tuple[Path, ...]) -> Path:
     """Where an include points: a ``.sign`` file in the including file's folder
-    tree, or under one of the ``--include-path`` folders."""
+    tree, or under one of the ``--include-path`` folders (symbolic links resolved)."""
     relative = Path(statement.path)
     candidates = [(here / relative).resolve()]
     if not relative.is_absolute():
         candidates += [(folder / relative).resolve() for folder in folders]
-    allowed = [c for c in candidates if _inside(c, here) or any(_inside(c, f) for f in folders)]
-    if not allowed:
+
+    def allowed(path: Path) -> bool:
+        return _inside(path, here) or any(_inside(path, f) for f in folders)
+
+    found = [c for c in candidates if allowed(c) and c.exists()]
+    if not found and (any(c.exists() for c in candidates) or not any(allowed(c) for c in candidates)):
+        where = f"{here} (the including file's folder)" + (" and the --include-path folders" if folders else "")
         raise SignReferenceError(
-            f"cannot include '{statement.path}': it lies outside {here} (the including file's folder)",
+            f"cannot include '{statement.path}': it lies outside {where}",
             statement.position,
             "an include names a .sign file in the including file's folder or below; "
             "name other folders with --include-path DIR",
         )
-    target = next((c for c in allowed if c.exists()), allowed[0])
+    target = found[0] if found else candidates[0]
     if target.suffix != ".sign":
         raise SignReferenceError(
             f"cannot include '{statement.path}': only .sign files can be included", statement.position
         )
-    if not target.exists():
+    if not found:
         raise SignReferenceError(
             f"cannot include '{statement.path}': no such file ({target})", statement.position
         )
