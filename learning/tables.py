@@ -128,15 +128,25 @@ def _read_meta(archive: zipfile.ZipFile, shown: str) -> dict[str, Any]:
 
 
 def _array_header(archive: zipfile.ZipFile, member: str) -> tuple[tuple[int, ...], np.dtype[Any]]:
-    """The shape and dtype an ``.npy`` member declares, read without reading its data."""
+    """The shape and dtype an ``.npy`` member declares, read without reading its data.
+
+    numpy parses the header as a Python literal; on a damaged header it raises
+    whatever its parser does (SyntaxError, tokenize.TokenError, ...): every
+    such failure is a ValueError here.
+    """
     with archive.open(member) as handle:
-        version = np.lib.format.read_magic(handle)
-        if version == (1, 0):
-            shape, _, dtype = np.lib.format.read_array_header_1_0(handle)
-        elif version in ((2, 0), (3, 0)):
-            shape, _, dtype = np.lib.format.read_array_header_2_0(handle)
-        else:  # pragma: no cover - read_magic refuses others
-            raise ValueError(f"unknown .npy version {version}")
+        try:
+            version = np.lib.format.read_magic(handle)
+            if version == (1, 0):
+                shape, _, dtype = np.lib.format.read_array_header_1_0(handle)
+            elif version in ((2, 0), (3, 0)):
+                shape, _, dtype = np.lib.format.read_array_header_2_0(handle)
+            else:  # pragma: no cover - read_magic refuses others
+                raise ValueError(f"unknown .npy version {version}")
+        except (zipfile.BadZipFile, zlib.error, OSError, EOFError):
+            raise
+        except Exception as err:  # noqa: BLE001 - any parser failure on untrusted bytes
+            raise ValueError(f"{member}: damaged .npy header ({type(err).__name__})") from None
     return tuple(int(n) for n in shape), dtype
 
 

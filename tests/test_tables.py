@@ -207,3 +207,11 @@ def test_truncated_and_flipped_tables_are_damaged_files(tmp_path, result):
     flipped[len(data) // 3] ^= 0xFF
     (tmp_path / "flip.npz").write_bytes(bytes(flipped))
     refused(tmp_path / "flip.npz", "damaged table file|not a .npz table|q holds|counts holds")
+
+
+def test_a_damaged_npy_header_is_a_damaged_file(tmp_path):
+    header = npy_bytes(np.zeros(SHAPE))
+    garbled = header[:20] + b"\xe8\xeeJ*\xd4\x88}\x87" + header[28:]  # the header's text cut by binary junk
+    path = craft(tmp_path / "garbled.npz", {"q.npy": garbled, "counts.npy": npy_bytes(np.zeros(SHAPE, np.int64)),
+                                            "meta.npy": meta_npy()})
+    refused(path, "damaged .npy header")
