@@ -169,13 +169,16 @@ def test_include_path_on_the_command_line(capsys, tmp_path):
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/zero") or not hasattr(os, "mkfifo"), reason="POSIX devices")
-def test_devices_and_fifos_as_the_main_file_exit_at_once(tmp_path):
+def test_devices_and_fifos_as_the_main_file_exit_at_once(capsys, tmp_path):
+    # /dev/zero in a separate process: a reader that does not refuse it fills the memory.
+    done = subprocess.run([sys.executable, "-m", "semiotics", "check", "/dev/zero"], capture_output=True,
+                          text=True, timeout=60, cwd=ROOT)
+    assert done.returncode == 1 and "not a regular file" in done.stderr and "Traceback" not in done.stderr
     fifo = tmp_path / "f.sign"
     os.mkfifo(fifo)
-    for target in ("/dev/zero", "/dev/urandom", str(fifo)):
-        done = subprocess.run([sys.executable, "-m", "semiotics", "check", target], capture_output=True,
-                              text=True, timeout=60, cwd=ROOT)
-        assert done.returncode == 1 and "not a regular file" in done.stderr and "Traceback" not in done.stderr
+    for target in ("/dev/urandom", fifo):
+        code, _, err = run(capsys, "check", target)
+        assert code == 1 and "not a regular file" in err
 
 
 def test_generates_refuses_to_walk_a_table_beyond_the_limit(capsys, tmp_path):

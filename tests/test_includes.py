@@ -58,7 +58,7 @@ def test_a_symlink_out_of_the_folder_is_refused(tmp_path):
 
 
 def test_a_long_chain_is_followed_without_recursion(tmp_path):
-    n = 3000
+    n = 1500  # beyond Python's recursion limit (1000), the depth a recursive reader failed at
     for i in range(n):
         write(tmp_path / f"f{i}.sign", f'include "f{i + 1}.sign"\nfact{i}(1).\n' if i + 1 < n else "last(1).\n")
     with pytest.raises(ConfigurationError, match="includes nested more than 64 deep") as info:

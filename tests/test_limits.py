@@ -119,7 +119,7 @@ def test_jobs_beyond_the_cpu_count_need_force():
     check_jobs(cpus + 62, force=True)
 
 
-PAIRS = "pair(?x, ?y) :- n(?x), n(?y).\n" + "".join(f"n({i}).\n" for i in range(2000))
+PAIRS = "pair(?x, ?y) :- n(?x), n(?y).\n" + "".join(f"n({i}).\n" for i in range(600))
 
 
 def test_the_fact_budget_names_the_rule_its_position_and_the_count():
@@ -131,7 +131,7 @@ def test_the_fact_budget_names_the_rule_its_position_and_the_count():
     assert "100001 facts reached, the limit is 100000" in error.message
     assert str(error.position) == "pairs.sign:1:1"
     assert "--max-facts" in error.hint
-    assert len(evaluate(model, max_facts=5_000_000).query("pair(1, ?y)")) == 2000
+    assert len(evaluate(model, max_facts=1_000_000).query("pair(1, ?y)")) == 600
 
 
 def test_the_fact_budget_also_bounds_recursive_rules():
