@@ -20,7 +20,7 @@ from semiotics.worlds.observe import Observer, build_observer
 if TYPE_CHECKING:
     from semiotics.logic.inference import Interpretation
 
-__all__ = ["check_experiment", "check_footprint", "check_jobs", "check_budget", "runs_at_once"]
+__all__ = ["check_experiment", "check_footprint", "check_jobs", "check_budget", "runs_at_once", "available_cpus"]
 
 _GIB = 1024**3
 
@@ -97,6 +97,14 @@ def check_experiment(interpretation: Interpretation, spec: ExperimentSpec, jobs:
     return check_footprint(spec, source, target, compare, jobs)
 
 
+def available_cpus() -> int:
+    """The CPUs this process may run on (its affinity where the platform tells it)."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
 def check_jobs(jobs: int, force: bool = False) -> None:
     """``jobs`` worker processes: positive, and at most the CPU count unless forced.
 
@@ -110,7 +118,7 @@ def check_jobs(jobs: int, force: bool = False) -> None:
     """
     if jobs <= 0:
         raise ConfigurationError(f"--jobs must be positive, not {jobs}")
-    cpus = os.cpu_count() or 1
+    cpus = available_cpus()
     if jobs > cpus and not force:
         raise ConfigurationError(
             f"--jobs {jobs} is more than the {cpus} CPUs of this machine",

@@ -58,7 +58,9 @@ def test_run_flags_beyond_the_limits_fail_before_any_work(capsys, tmp_path, flag
 
 
 def test_more_jobs_than_cpus_run_when_forced(capsys, tmp_path):
-    jobs = (os.cpu_count() or 1) + 1
+    from semiotics.learning.budget import available_cpus
+
+    jobs = available_cpus() + 1
     code, _, err = run(capsys, "run", PAPER, "--experiment", "fig4", "--out", tmp_path, "-q", "--runs", "2",
                        "--steps", "1000", "--episode", "500", "--jobs", jobs, "--force-jobs")
     assert code == 0, err

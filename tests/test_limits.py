@@ -1,6 +1,5 @@
 """semiotics.limits: every size a file or a flag can ask for is checked before any work."""
 
-import os
 
 import pytest
 
@@ -112,7 +111,9 @@ def test_an_experiment_above_the_memory_limit_is_refused_by_check(tmp_path):
 
 
 def test_jobs_beyond_the_cpu_count_need_force():
-    cpus = os.cpu_count() or 1
+    from semiotics.learning.budget import available_cpus
+
+    cpus = available_cpus()
     check_jobs(cpus)
     with pytest.raises(ConfigurationError, match=f"--jobs {cpus + 62} is more than the {cpus} CPUs"):
         check_jobs(cpus + 62)
