@@ -290,3 +290,38 @@ def test_can_or_cannot_of_something_that_is_no_action_is_an_error():
     with pytest.raises(LogicError, match="can\\(nowhere\\): 'nowhere' is not an action of 'b'") as err:
         agent_meaning(evaluate(load(text, name="c.sign")), "b")
     assert str(err.value.position) == "c.sign:8:13"
+
+
+def test_facts_in_a_meaning_hold_in_every_state():
+    text = BASE + "sign b { percept S1, S2, S3, S4, S5  meaning { cannot(up). can(stay). can(left). } }\n"
+    meaning = agent_meaning(evaluate(load(text)), "b")
+    mask = meaning.mask.reshape(-1, 5)
+    assert mask[:, 0].all() and mask[:, 4].all() and not mask[:, 1:4].any()
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    ("sign b { percept S1, S2, S3, S4, S5  meaning { can(up, down) :- observes(S2, food). } }", "takes one argument"),
+    ("sign b { percept S1, S2, S3, S4, S5 }  agent_action(nobody, up).", "'nobody' is not an agent"),
+    ("sign b { percept S1, S2, S3, S4, S5 }  action(jump, \"x\", 0).", "a move is two integers"),
+    ("sign b { percept S1, S2, S3, S4, S5 }  sign thing { meaning { p :- q. } }", "only an agent sign's meaning"),
+])
+def test_check_refuses_bad_actions_and_misplaced_meanings(extra, message, tmp_path, capsys):
+    path = tmp_path / "bad.sign"
+    path.write_text(BASE + extra + "\n")
+    assert main(["check", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and f"{path}:7:" in err
+
+
+def test_a_rule_with_many_free_variables_is_refused_before_it_exhausts_memory():
+    import semiotics.network.meaning as meaning_module
+
+    text = BASE + "sign b { percept S1, S2, S3, S4, S5  meaning {\n" \
+                  "  seen(?a, ?b, ?c, ?d) :- observes(S2, ?a), observes(S3, ?b), observes(S4, ?c), observes(S5, ?d). } }\n"
+    limit = meaning_module.MAX_CELLS
+    try:
+        meaning_module.MAX_CELLS = 81 * 40  # 81 states: room for about 40 atoms, the rule makes 81
+        with pytest.raises(LogicError, match="ground atoms over 81 states"):
+            agent_meaning(evaluate(load(text)), "b")
+    finally:
+        meaning_module.MAX_CELLS = limit

@@ -46,11 +46,18 @@ def _check(args: argparse.Namespace) -> int:
 
 def _meanings(interpretation: Any) -> list[str]:
     """Evaluate every agent's meaning (errors raise); one summary line each, warnings written."""
+    from semiotics.errors import LogicError
+    from semiotics.network.actions import agent_actions
     from semiotics.network.meaning import agent_meaning, check_permits, meaning_rules, undefined_in_meaning
 
     model = interpretation.require_model()
     lines = []
+    for sign in model.signs:
+        if sign.meaning and sign.kind != "agent":
+            raise LogicError(f"'{sign.name}' is an {sign.kind} sign: only an agent sign's meaning is evaluated",
+                             sign.meaning[0].position or sign.position, "move the rules into an agent sign")
     for sign in model.signs_of_kind("agent"):
+        agent_actions(interpretation, sign.name)  # every agent has actions, each with one move
         if not meaning_rules(interpretation, sign.name):
             continue
         if sign.coordinates and not model.worlds:

@@ -22,6 +22,8 @@ __all__ = ["Actions", "agent_actions", "PAPER_ACTIONS"]
 
 #: The paper's actions in table order, used when a file declares no action sign.
 PAPER_ACTIONS = ("left", "right", "up", "down", "stay")
+#: The most actions one agent may have (a table has one entry per state and action).
+MAX_ACTIONS = 256
 
 
 @dataclass(frozen=True)
@@ -74,8 +76,15 @@ def agent_actions(interpretation: Interpretation, agent: str) -> Actions:
     sign = model.agent(agent)
     moves: dict[str, set[tuple[int, int]]] = {}
     for name, dx, dy in interpretation.facts("action"):
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in (dx, dy)):
+            raise LogicError(f"action {name}: a move is two integers, not ({dx}, {dy})", _fact_position(model, name),
+                             "write the move as integers, e.g. action(jump, 2, 0)")
         moves.setdefault(str(name), set()).add((int(dx), int(dy)))
+    agents = {s.name for s in model.signs_of_kind("agent")}
     for fact in model.facts:
+        if fact.predicate == "agent_action" and fact.args and str(fact.args[0]) not in agents:
+            raise LogicError(f"agent_action({', '.join(str(a) for a in fact.args)}): '{fact.args[0]}' is not an agent",
+                             fact.position, "agents: " + ", ".join(sorted(agents)))
         if fact.predicate == "agent_action" and len(fact.args) == 2 and str(fact.args[0]) == agent \
                 and str(fact.args[1]) not in moves:
             raise LogicError(f"agent_action({agent}, {fact.args[1]}): '{fact.args[1]}' is not an action",
@@ -91,6 +100,8 @@ def agent_actions(interpretation: Interpretation, agent: str) -> Actions:
         return (2, 0, name)
 
     ordered = sorted(names, key=order)
+    if len(ordered) > MAX_ACTIONS:
+        raise LogicError(f"agent '{agent}' has {len(ordered)} actions; the limit is {MAX_ACTIONS}", sign.position)
     if not ordered:
         raise LogicError(f"agent '{agent}' has no action", sign.position,
                          "declare action signs, or list the agent's actions with agent_action facts")
@@ -100,3 +111,10 @@ def agent_actions(interpretation: Interpretation, agent: str) -> Actions:
             raise LogicError(f"action '{name}' of '{agent}' must have exactly one move (found {found})",
                              sign.position)
     return Actions(tuple(ordered), tuple(next(iter(moves[n])) for n in ordered))
+
+
+def _fact_position(model: object, name: object) -> object:
+    for fact in getattr(model, "facts", ()):
+        if fact.predicate in ("action", "move") and fact.args and fact.args[0] == name:
+            return fact.position
+    return None

@@ -48,6 +48,8 @@ ROLES = ("can", "cannot")
 #: The most states a meaning is evaluated over (one byte per state and ground
 #: atom is kept); an agent with more is refused before anything is allocated.
 MAX_STATES = 5_000_000
+#: The most bytes of state arrays one meaning may hold (ground atoms x states).
+MAX_CELLS = 400_000_000
 
 Key = tuple[Any, ...]
 Relation = dict[Key, np.ndarray]
@@ -230,9 +232,20 @@ def _match(args: tuple[Any, ...], key: Key, binding: dict[str, Any]) -> dict[str
     return out
 
 
-def _state_relations(interpretation: Interpretation, sign: Sign, axes: tuple[Axis, ...]) -> dict[str, Relation]:
+def _over_budget(agent: str, atoms: int, states: int, where: Any) -> LogicError:
+    return LogicError(
+        f"the meaning of '{agent}' would hold {atoms:,} ground atoms over {states:,} states "
+        f"({atoms * states:,} bytes); the limit is {MAX_CELLS:,}", where,
+        "rules with many free variables over observes derive one atom per combination: bind fewer variables")
+
+
+def _state_relations(interpretation: Interpretation, sign: Sign, axes: tuple[Axis, ...],
+                     where: Any) -> dict[str, Relation]:
     shape = tuple(a.size for a in axes)
     n = math.prod(shape)
+    keys = shape[0] * shape[1] if sign.coordinates else sum(shape)
+    if keys * n > MAX_CELLS:
+        raise _over_budget(sign.name, keys, n, where)
     index = np.arange(n)
     if sign.coordinates:
         xs, ys = axes
@@ -391,11 +404,14 @@ def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec |
             "give the agent fewer sensors or smaller alphabets (vocabulary facts)")
     if not rules:  # nothing to evaluate: no state arrays are built
         return Meaning(agent, axes, actions, {}, rules, interpretation)
-    relations = _state_relations(interpretation, sign, axes)
+    relations = _state_relations(interpretation, sign, axes, rules[0].position or sign.position)
     for name in heads:
         relations[name] = {}
     n = math.prod(a.size for a in axes)
     everywhere = np.ones(n, dtype=bool)
+    for fact in (r for r in rules if r.is_fact):  # a fact of the meaning holds in every state
+        relations[fact.head.predicate][tuple(a.value for a in fact.head.args if isinstance(a, Const))] = everywhere.copy()
+    atoms = sum(len(rel) for rel in relations.values())
     for stratum in program.strata:
         members = [program.clauses[i] for i in stratum.rules]
         changed = True
@@ -407,6 +423,9 @@ def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec |
                     key = tuple(binding[a.name] if isinstance(a, Var) else a.value for a in rule.head.args)
                     old = target.get(key)
                     if old is None:
+                        atoms += 1
+                        if atoms * n > MAX_CELLS:
+                            raise _over_budget(agent, atoms, n, rule.position)
                         target[key] = states.copy()
                         changed = True
                     elif (states & ~old).any():
@@ -414,9 +433,11 @@ def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec |
                         changed = True
     derived = {name: relations[name] for name in sorted(heads)}
     for role in ROLES:
-        unknown = sorted({str(key[0]) for key in derived.get(role, {}) if len(key) != 1 or str(key[0]) not in actions.names})
-        if unknown:
-            rule = next(r for r in rules if r.head.predicate == role)
+        rule = next((r for r in rules if r.head.predicate == role), None)
+        if rule is not None and rule.head.arity != 1:
+            raise LogicError(f"'{role}' takes one argument, an action", rule.head.position or rule.position)
+        unknown = sorted({str(key[0]) for key in derived.get(role, {}) if str(key[0]) not in actions.names})
+        if unknown and rule is not None:
             raise LogicError(f"{role}({unknown[0]}): '{unknown[0]}' is not an action of '{agent}'",
                              rule.head.position or rule.position, "its actions: " + ", ".join(actions.names))
     return Meaning(agent, axes, actions, derived, rules, interpretation)
