@@ -41,7 +41,7 @@ from semiotics.model.specs import Fact
 from semiotics.network.mapping import Axis, Mapping
 
 __all__ = ["Experience", "Rule", "RuleList", "experience", "experience_facts", "render_facts", "induce_rules",
-           "render_rules", "translate_rules", "rule_start", "TargetRule", "RULE_MARGIN"]
+           "render_rules", "translate_rules", "rule_start", "rules_transfer", "TargetRule", "RULE_MARGIN"]
 
 #: In a rule transfer, the preferred action's value is set to the row's largest
 #: permitted value plus this margin.
@@ -441,3 +441,15 @@ def rule_start(rules: tuple[TargetRule, ...], initial: np.ndarray, mask: np.ndar
             top = np.where(allowed[match], q[match], -np.inf).max(axis=1)
             q[match, rule.action] = top + margin
     return q.reshape(initial.shape)
+
+
+def rules_transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, max_rules: int, initial: np.ndarray, *,
+                   source_mask: np.ndarray | None = None, target_mask: np.ndarray | None = None,
+                   margin: float = RULE_MARGIN) -> np.ndarray:
+    """``transfer rules N``: induce at most ``max_rules`` rules from the source's
+    table (default minimum support), translate them into the target's sensors
+    and actions, and raise each covered state's preferred action above the
+    rest of ``initial`` (:func:`rule_start`)."""
+    source = experience(mapping.source, mapping.source_axes, mapping.source_actions.names, q, counts, source_mask)
+    kept, _ = translate_rules(induce_rules(source, max_rules), mapping)
+    return rule_start(kept, initial, target_mask, margin)

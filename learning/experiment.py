@@ -34,6 +34,7 @@ from semiotics.files import atomic_write_bytes, atomic_write_text
 from semiotics.learning.metrics import arm_metrics, compare_arms
 from semiotics.learning.tables import load_table, save_table
 from semiotics.learning.train import Budget, Result, initial_tables, train
+from semiotics.learning.experience import rules_transfer
 from semiotics.learning.transfer import aggregate, symmetrize, transfer
 from semiotics.logic.inference import evaluate
 from semiotics.model.specs import ExperimentSpec
@@ -152,8 +153,10 @@ class _Plan:
         self.source_obs = build_observer(interpretation, spec.source.agent, world, meaning=meaning)
         self.target_obs = build_observer(interpretation, spec.target.agent, world, meaning=meaning)
         self.compare_obs = [build_observer(interpretation, arm.agent, world, meaning=meaning) for arm in spec.compare]
+        # 'transfer rules' needs only the sensors its rules mention: target sensors without a partner are fine.
+        unmatched = "broadcast" if spec.transfer == "rules" else spec.unmatched
         self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, mapping=spec.mapping,
-                                     unmatched=spec.unmatched, actions=spec.actions)
+                                     unmatched=unmatched, actions=spec.actions)
         self.images = [(i.axes, i.actions) for i in symmetry_images(interpretation, spec.source.agent, spec.symmetry)]
         self.source_seeds = run_seeds(phase_seed(spec.seed, 0), max(spec.runs, spec.aggregate))
         self.target_seeds = run_seeds(phase_seed(spec.seed, 1), spec.runs)
@@ -208,6 +211,10 @@ class _Plan:
             q_i, c_i = source_q[i], source_counts[i]
             if self.images:  # pool the experience with its symmetric images
                 q_i, c_i = symmetrize(q_i, c_i, self.images)
+            if spec.transfer == "rules":
+                starts.append(rules_transfer(q_i, c_i, self.mapping, spec.rules, init[i].reshape(shape),
+                                             source_mask=self.source_obs.allowed, target_mask=self.target_obs.allowed))
+                continue
             starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting,
                                    source_mask=self.source_obs.allowed, target_mask=self.target_obs.allowed))
         start = np.stack(starts)

@@ -71,7 +71,7 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
     lines += [f"compare {arm}" for arm in exp.compare]
     sources = f"aggregate {exp.aggregate}" if exp.sources == "aggregate" else exp.sources
     lines += [
-        f"transfer {exp.transfer}",
+        f"transfer rules {exp.rules}" if exp.transfer == "rules" else f"transfer {exp.transfer}",
         f"steps {exp.steps}",
         f"runs {exp.runs}",
         f"episode {exp.episode}",

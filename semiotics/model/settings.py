@@ -252,12 +252,25 @@ def _sources(setting: Setting) -> dict[str, Any]:
     )
 
 
+def _transfer(setting: Setting) -> dict[str, Any]:
+    """``transfer average``, ``transfer weighted`` or ``transfer rules [N]``."""
+    if setting.values and _word(setting, 0, "average, weighted or rules [N]") == "rules":
+        if len(setting.values) == 1:
+            return {"transfer": "rules"}
+        _arity(setting, 2, "rules [N]")
+        n = _integer(setting, 1)
+        if n < 0:
+            raise ConfigurationError(f"'rules' needs N >= 0, not {n}", _pos(setting.values[1]))
+        return {"transfer": "rules", "rules": n}
+    return {"transfer": _choice(setting, ("average", "weighted", "rules"))}
+
+
 EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "world": lambda s: {"world": _single_word(s, "a world name")},
     "source": lambda s: {"source": _arm(s)},
     "target": lambda s: {"target": _arm(s)},
     "compare": lambda s: {"compare": _arm(s)},
-    "transfer": lambda s: {"transfer": _choice(s, ("average", "weighted"))},
+    "transfer": lambda s: _transfer(s),
     "steps": lambda s: {"steps": _positive(s)},
     "runs": lambda s: {"runs": _positive(s)},
     "episode": lambda s: {"episode": _positive(s)},

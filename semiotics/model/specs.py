@@ -199,4 +199,5 @@ class ExperimentSpec:
     actions: str = "by_name"
     counting: str = "visited"
     meaning: str = "on"
+    rules: int = 20
     position: Position | None = field(default=None, compare=False, repr=False)
