@@ -46,6 +46,9 @@ __all__ = ["Experience", "Rule", "RuleList", "experience", "experience_facts", "
 #: In a rule transfer, the preferred action's value is set to the row's largest
 #: permitted value plus this margin.
 RULE_MARGIN = 1.0
+#: How the next rule is chosen: the highest visit-weighted accuracy, or the
+#: most visits predicted right (the largest covered-and-correct weight).
+CRITERIA = ("accuracy", "correct")
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,22 +230,28 @@ class RuleList:
         return action
 
 
-def _best(tallies: np.ndarray, min_support: int) -> tuple[float, int, int, int] | None:
-    """Best (accuracy, support, correct, flat candidate-action index) of a tally
-    array (candidates x actions) whose support reaches ``min_support``."""
+def _best(tallies: np.ndarray, min_support: int, criterion: str) -> tuple[float, int, int, int] | None:
+    """Best (score, support, correct, flat candidate index) of a tally array
+    (candidates x actions) whose support reaches ``min_support``: the highest
+    accuracy (``criterion="accuracy"``) or the most visits predicted right
+    (``"correct"``), ties to the larger support (then the first candidate)."""
     support = tallies.sum(axis=1)
     ok = (support >= max(min_support, 1))
     if not ok.any():
         return None
     correct = tallies.max(axis=1)
-    accuracy = np.where(ok, correct / np.maximum(support, 1), -1.0)
-    top = accuracy.max()
-    tied = np.flatnonzero((accuracy == top) & ok)
-    pick = int(tied[np.argmax(support[tied])])  # first of the largest support among the best accuracy
+    if criterion == "accuracy":
+        score = np.where(ok, correct / np.maximum(support, 1), -1.0)
+    else:
+        score = np.where(ok, correct, -1.0)
+    top = score.max()
+    tied = np.flatnonzero((score == top) & ok)
+    pick = int(tied[np.argmax(support[tied])])  # first of the largest support among the best scores
     return float(top), int(support[pick]), int(correct[pick]), pick
 
 
-def induce_rules(exp: Experience, max_rules: int = 20, min_support: int | None = None) -> RuleList:
+def induce_rules(exp: Experience, max_rules: int = 20, min_support: int | None = None,
+                 criterion: str = "accuracy") -> RuleList:
     """Induce a decision list predicting the greedy action from readings.
 
     Parameters
@@ -273,6 +282,8 @@ def induce_rules(exp: Experience, max_rules: int = 20, min_support: int | None =
     total = int(weights[visited].sum())
     if min_support is None:
         min_support = max(1, math.ceil(0.01 * total))
+    if criterion not in CRITERIA:
+        raise ConfigurationError(f"the rule criterion must be one of {', '.join(CRITERIA)}, not '{criterion}'")
     if min_support < 0:
         raise ConfigurationError(f"--min-support must be >= 0, not {min_support}")
     readings = exp.readings()[visited]
@@ -311,7 +322,7 @@ def induce_rules(exp: Experience, max_rules: int = 20, min_support: int | None =
             else:
                 k1, k2 = cond_axes
                 keys, n_keys = readings[:, k1] * sizes[k2] + readings[:, k2], sizes[k1] * sizes[k2]
-            found = _best(tally(keys, n_keys, free), min_support)
+            found = _best(tally(keys, n_keys, free), min_support, criterion)
             if found is None:
                 continue
             accuracy, support, correct, pick = found
@@ -445,11 +456,12 @@ def rule_start(rules: tuple[TargetRule, ...], initial: np.ndarray, mask: np.ndar
 
 def rules_transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, max_rules: int, initial: np.ndarray, *,
                    source_mask: np.ndarray | None = None, target_mask: np.ndarray | None = None,
-                   margin: float = RULE_MARGIN) -> np.ndarray:
+                   margin: float = RULE_MARGIN, min_support: int | None = None,
+                   criterion: str = "accuracy") -> np.ndarray:
     """``transfer rules N``: induce at most ``max_rules`` rules from the source's
     table (default minimum support), translate them into the target's sensors
     and actions, and raise each covered state's preferred action above the
     rest of ``initial`` (:func:`rule_start`)."""
     source = experience(mapping.source, mapping.source_axes, mapping.source_actions.names, q, counts, source_mask)
-    kept, _ = translate_rules(induce_rules(source, max_rules), mapping)
+    kept, _ = translate_rules(induce_rules(source, max_rules, min_support, criterion), mapping)
     return rule_start(kept, initial, target_mask, margin)

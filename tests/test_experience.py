@@ -119,10 +119,12 @@ def _random_case(seed: int) -> tuple[object, np.ndarray, np.ndarray]:
     return experience("r", axes, tuple(f"a{i}" for i in range(n_actions)), q, counts), q, counts
 
 
-@pytest.mark.parametrize("seed", range(40))
-def test_rules_against_brute_force(seed: int) -> None:
+@pytest.mark.parametrize("criterion", ["accuracy", "correct"])
+@pytest.mark.parametrize("seed", range(30))
+def test_rules_against_brute_force(seed: int, criterion: str) -> None:
     exp, q, counts = _random_case(seed)
-    rules = induce_rules(exp, max_rules=int(seed % 5), min_support=int(seed % 3))  # type: ignore[arg-type]
+    rules = induce_rules(exp, max_rules=int(seed % 5), min_support=int(seed % 3),  # type: ignore[arg-type]
+                         criterion=criterion)
     n = int(np.prod(q.shape[:-1]))
     q2, c2 = q.reshape(n, -1), counts.reshape(n, -1)
     states = list(itertools.product(*(range(a.size) for a in exp.axes)))  # type: ignore[attr-defined]
