@@ -38,7 +38,13 @@ def main() -> None:
     import numpy as np
 
     from semiotics import load
-    from semiotics.learning.experience import experience, experience_facts, induce_rules, render_facts, rules_transfer
+    from semiotics.learning.experience import (
+        experience,
+        experience_facts,
+        induce_rules,
+        render_facts,
+        rules_transfer,
+    )
     from semiotics.learning.train import Budget, train
     from semiotics.logic import evaluate
     from semiotics.network.mapping import build_mapping

@@ -31,10 +31,10 @@ import numpy as np
 
 from semiotics.errors import ConfigurationError, DataError, SemioticsError
 from semiotics.files import atomic_write_bytes, atomic_write_text
+from semiotics.learning.experience import rules_transfer
 from semiotics.learning.metrics import arm_metrics, compare_arms
 from semiotics.learning.tables import load_table, save_table
 from semiotics.learning.train import Budget, Result, initial_tables, train
-from semiotics.learning.experience import rules_transfer
 from semiotics.learning.transfer import aggregate, symmetrize, transfer
 from semiotics.logic.inference import evaluate
 from semiotics.model.specs import ExperimentSpec

@@ -10,13 +10,10 @@ import pytest
 
 from semiotics import load
 from semiotics.cli.main import main
-from semiotics.grammar.syntax import Text
 from semiotics.learning.experience import (
     TargetRule,
     experience,
-    experience_facts,
     induce_rules,
-    render_facts,
     render_rules,
     rule_start,
     rules_transfer,

@@ -130,9 +130,9 @@ def _experience(args: argparse.Namespace) -> int:
 
 
 def _fidelity_png(fidelity: tuple[float, ...], title: str) -> bytes:
-    from semiotics.figures import figure_png
-
     import matplotlib.pyplot as plt
+
+    from semiotics.figures import figure_png
 
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(range(len(fidelity)), fidelity, marker="o")
