@@ -31,16 +31,23 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from semiotics.errors import ConfigurationError
+from semiotics.errors import ConfigurationError, DataError
 from semiotics.grammar.syntax import Text
 from semiotics.model.specs import Fact
 from semiotics.network.mapping import Axis, Mapping
+from semiotics.positions import Position
 
-__all__ = ["Experience", "Rule", "RuleList", "experience", "experience_facts", "render_facts", "induce_rules",
+if TYPE_CHECKING:
+    from semiotics.logic.inference import Interpretation
+    from semiotics.model.specs import WorldSpec
+
+__all__ = ["Experience", "Rule", "RuleList", "experience", "table_experience", "experience_facts", "render_facts", "induce_rules",
            "render_rules", "translate_rules", "rule_start", "rules_transfer", "TargetRule", "RULE_MARGIN"]
 
 #: In a rule transfer, the preferred action's value is set to the row's largest
@@ -120,6 +127,46 @@ def experience(agent: str, axes: tuple[Axis, ...], actions: tuple[str, ...], q: 
     flat_mask = np.ones((n, len(actions)), dtype=bool) if mask is None else np.asarray(mask, bool).reshape(n, -1)
     return Experience(agent, axes, actions, np.asarray(q, np.float64).reshape(n, -1),
                       np.asarray(counts, np.int64).reshape(n, -1), flat_mask)
+
+
+def table_experience(interpretation: Interpretation, agent: str, path: str | os.PathLike[str],
+                     run: int | None = None, world: WorldSpec | None = None) -> tuple[Experience, str]:
+    """One run of a saved table of ``agent`` (checked against the agent sign),
+    with its meaning's mask; returns the experience and a description of where
+    it came from (``"T.npz, run K"``).
+
+    Raises
+    ------
+    DataError
+        For a damaged table, or one whose agent, sensors, alphabets or actions differ.
+    ConfigurationError
+        For a run the file does not hold.
+    """
+    from semiotics.learning.tables import load_table
+    from semiotics.network.meaning import agent_meaning
+
+    meaning = agent_meaning(interpretation, agent, world)
+    saved = load_table(path)
+    where = Position(os.fspath(path), 0, 0)
+    sensors = tuple(a.sensor for a in meaning.axes)
+    if saved.agent != agent or saved.sensors != sensors:
+        raise DataError(f"the table is for {saved.agent} ({', '.join(saved.sensors)}), not for {agent} "
+                        f"({', '.join(sensors)})", where)
+    if saved.alphabets != tuple(a.alphabet for a in meaning.axes):
+        raise DataError(f"the table's alphabets {saved.alphabets} differ from {agent}'s", where)
+    if saved.actions != meaning.actions.names:
+        raise DataError(f"the table's actions ({', '.join(saved.actions)}) differ from {agent}'s "
+                        f"({', '.join(meaning.actions.names)})", where)
+    q, counts, label = saved.q, saved.counts, os.fspath(path)
+    if saved.runs is None:
+        if run not in (None, 0):
+            raise ConfigurationError(f"--run {run}: {label} holds one table (run 0)")
+    else:
+        k = 0 if run is None else run
+        if not 0 <= k < saved.runs:
+            raise ConfigurationError(f"--run {k}: {label} holds runs 0..{saved.runs - 1}")
+        q, counts, label = q[k], counts[k], f"{label}, run {k}"
+    return experience(agent, meaning.axes, meaning.actions.names, q, counts, meaning.mask), label
 
 
 # ---- facts -----------------------------------------------------------------------

@@ -450,4 +450,4 @@ def title_of(result: ExperimentResult) -> str:
                     if v != {"mapping": "by_name", "unmatched": "error", "symmetry": "none", "actions": "by_name",
                              "counting": "visited", "meaning": "on"}[k])
     return (f"{s.name}: {s.source.agent} with {s.source.learner} -> {s.target.agent} with {s.target.learner}, "
-            f"transfer {s.transfer}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")
+            f"transfer {s.transfer}{f' {s.rules}' if s.transfer == 'rules' else ''}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")

@@ -259,3 +259,18 @@ def test_experience_example_runs(tmp_path: Path) -> None:
     assert np.array_equal(rules.arm("source"), average.arm("source"))
     king = run_experiment(model, "king_rules", runs=1, steps=3000, out=None)
     assert king.arm("target").shape == (1, 3)
+
+
+def test_format_keeps_transfer_rules(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    target = tmp_path / "formatted.sign"
+    assert main(["format", str(EXPERIENCE), "-o", str(target)]) == 0
+    assert "transfer rules 3" in target.read_text()
+    assert load(target) == load(EXPERIENCE)
+
+
+def test_table_experience_in_python(typea_table: Path) -> None:
+    from semiotics.learning.experience import table_experience
+
+    exp, label = table_experience(evaluate(load(PAPER)), "typeA", typea_table, 1)
+    q, counts = _table(typea_table, 1)
+    assert label.endswith("run 1") and np.array_equal(exp.q, q) and np.array_equal(exp.counts, counts)

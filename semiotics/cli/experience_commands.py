@@ -8,8 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from semiotics.cli.output import Command, out, table, write_output
-from semiotics.errors import ConfigurationError, DataError
-from semiotics.positions import Position
+from semiotics.errors import ConfigurationError
 
 if TYPE_CHECKING:
     from semiotics.learning.experience import Experience
@@ -39,11 +38,9 @@ def _args(p: argparse.ArgumentParser) -> None:
 
 
 def _load(args: argparse.Namespace) -> tuple[Any, Experience, str]:
-    from semiotics.learning.experience import experience
-    from semiotics.learning.tables import load_table
+    from semiotics.learning.experience import table_experience
     from semiotics.logic.inference import evaluate
     from semiotics.model import load
-    from semiotics.network.meaning import agent_meaning
 
     if getattr(args, "plot", None) and Path(args.plot).suffix.lower() != ".png":
         raise ConfigurationError(f"cannot draw '{args.plot}': --plot must end in .png")
@@ -52,28 +49,8 @@ def _load(args: argparse.Namespace) -> tuple[Any, Experience, str]:
     model = load(Path(args.file))
     interpretation = evaluate(model)
     world = model.world(args.world) if args.world else None
-    meaning = agent_meaning(interpretation, args.agent, world)
-    saved = load_table(args.table)
-    where = Position(os.fspath(args.table), 0, 0)
-    sensors = tuple(a.sensor for a in meaning.axes)
-    if saved.agent != args.agent or saved.sensors != sensors:
-        raise DataError(f"the table is for {saved.agent} ({', '.join(saved.sensors)}), not for {args.agent} "
-                        f"({', '.join(sensors)})", where)
-    if saved.alphabets != tuple(a.alphabet for a in meaning.axes):
-        raise DataError(f"the table's alphabets {saved.alphabets} differ from {args.agent}'s", where)
-    if saved.actions != meaning.actions.names:
-        raise DataError(f"the table's actions ({', '.join(saved.actions)}) differ from {args.agent}'s "
-                        f"({', '.join(meaning.actions.names)})", where)
-    q, counts, label = saved.q, saved.counts, os.fspath(args.table)
-    if saved.runs is None:
-        if args.run not in (None, 0):
-            raise ConfigurationError(f"--run {args.run}: {args.table} holds one table (run 0)")
-    else:
-        run = 0 if args.run is None else args.run
-        if not 0 <= run < saved.runs:
-            raise ConfigurationError(f"--run {run}: {args.table} holds runs 0..{saved.runs - 1}")
-        q, counts, label = q[run], counts[run], f"{label}, run {run}"
-    return interpretation, experience(args.agent, meaning.axes, meaning.actions.names, q, counts, meaning.mask), label
+    exp, label = table_experience(interpretation, args.agent, args.table, args.run, world)
+    return interpretation, exp, label
 
 
 def _include_line(file: str, output: str | None) -> str:
