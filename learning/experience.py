@@ -504,11 +504,12 @@ def rule_start(rules: tuple[TargetRule, ...], initial: np.ndarray, mask: np.ndar
 def rules_transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, max_rules: int, initial: np.ndarray, *,
                    source_mask: np.ndarray | None = None, target_mask: np.ndarray | None = None,
                    margin: float = RULE_MARGIN, min_support: int | None = None,
-                   criterion: str = "accuracy") -> np.ndarray:
+                   criterion: str = "accuracy") -> tuple[np.ndarray, int, int]:
     """``transfer rules N``: induce at most ``max_rules`` rules from the source's
     table (default minimum support), translate them into the target's sensors
     and actions, and raise each covered state's preferred action above the
-    rest of ``initial`` (:func:`rule_start`)."""
+    rest of ``initial`` (:func:`rule_start`). Returns the start table and the
+    numbers of rules kept and dropped."""
     source = experience(mapping.source, mapping.source_axes, mapping.source_actions.names, q, counts, source_mask)
-    kept, _ = translate_rules(induce_rules(source, max_rules, min_support, criterion), mapping)
-    return rule_start(kept, initial, target_mask, margin)
+    kept, dropped = translate_rules(induce_rules(source, max_rules, min_support, criterion), mapping)
+    return rule_start(kept, initial, target_mask, margin), len(kept), dropped

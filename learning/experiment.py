@@ -212,8 +212,11 @@ class _Plan:
             if self.images:  # pool the experience with its symmetric images
                 q_i, c_i = symmetrize(q_i, c_i, self.images)
             if spec.transfer == "rules":
-                starts.append(rules_transfer(q_i, c_i, self.mapping, spec.rules, init[i].reshape(shape),
-                                             source_mask=self.source_obs.allowed, target_mask=self.target_obs.allowed))
+                start_i, kept, dropped = rules_transfer(q_i, c_i, self.mapping, spec.rules, init[i].reshape(shape),
+                                                        source_mask=self.source_obs.allowed,
+                                                        target_mask=self.target_obs.allowed)
+                starts.append(start_i)
+                out[i]["rules_kept_dropped"] = np.array([kept, dropped], dtype=np.int64)
                 continue
             starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting,
                                    source_mask=self.source_obs.allowed, target_mask=self.target_obs.allowed))
@@ -396,6 +399,11 @@ def _finish(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Pl
             metrics[arm] = {k: v.as_dict() for k, v in arm_metrics(result_arms[arm], threshold).items()}
             if arm != "source":
                 metrics[f"{arm}_vs_baseline"] = compare_arms(result_arms[arm], result_arms["baseline"])
+    if spec.transfer == "rules":  # how many of the source's rules reached the target, per run
+        kept_dropped = np.stack([done[i]["rules_kept_dropped"] for i in range(spec.runs)])
+        metrics["rules"] = {"kept": kept_dropped[:, 0].tolist(), "dropped": kept_dropped[:, 1].tolist(),
+                            "mean_kept": float(kept_dropped[:, 0].mean()),
+                            "mean_dropped": float(kept_dropped[:, 1].mean())}
     tables: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     if save_tables:
         for arm in arms:

@@ -200,8 +200,9 @@ def test_translate_and_start() -> None:
             assert (start[s] == flat[s]).all()
         else:
             assert start[s, first.action] == flat[s].max() + 1.0 and int(np.argmax(start[s])) == first.action
-    again = rules_transfer(q, counts, mapping, 15, initial)
-    assert again.shape == initial.shape
+    again, n_kept, n_dropped = rules_transfer(q, counts, mapping, 15, initial, min_support=1)
+    assert again.shape == initial.shape and (n_kept, n_dropped) == (len(kept), dropped)
+    assert np.array_equal(again, rule_start(kept, initial))
 
 
 def test_translate_by_move_drops_diagonals() -> None:
@@ -259,6 +260,8 @@ def test_experience_example_runs(tmp_path: Path) -> None:
     assert np.array_equal(rules.arm("source"), average.arm("source"))
     king = run_experiment(model, "king_rules", runs=1, steps=3000, out=None)
     assert king.arm("target").shape == (1, 3)
+    counted = rules.metrics["rules"]
+    assert len(counted["kept"]) == 2 and all(k + d <= 20 for k, d in zip(counted["kept"], counted["dropped"], strict=True))
 
 
 def test_format_keeps_transfer_rules(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
