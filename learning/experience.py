@@ -394,6 +394,10 @@ def induce_rules(exp: Experience, max_rules: int = 20, min_support: int | None =
 
 
 def _body(rules: RuleList, conditions: tuple[tuple[int, int], ...]) -> list[str]:
+    if [a.sensor for a in rules.axes] == ["x", "y"]:  # a problem-space agent observes at(X, Y)
+        given = dict(conditions)
+        x, y = (rules.axes[k].alphabet[given[k]] if k in given else f"?{name}" for k, name in ((0, "x"), (1, "y")))
+        return [f"at({x}, {y})"]
     return [f"observes({rules.axes[k].sensor}, {rules.axes[k].alphabet[r]})" for k, r in conditions]
 
 
@@ -407,7 +411,8 @@ def render_rules(rules: RuleList, sign: str, parent: str | None = None, header: 
     lines = [f"# {line}" if line else "#" for line in header.splitlines()]
     kind = f" : {parent}" if parent else ""
     lines.append(f"sign {sign}{kind} {{")
-    lines.append(f"    percept {', '.join(a.sensor for a in rules.axes)}")
+    coordinates = [a.sensor for a in rules.axes] == ["x", "y"]
+    lines.append("    percept position" if coordinates else f"    percept {', '.join(a.sensor for a in rules.axes)}")
     lines.append("    meaning {")
     for k, rule in enumerate(rules.rules, start=1):
         body = _body(rules, rule.conditions)

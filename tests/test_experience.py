@@ -13,6 +13,7 @@ from semiotics.cli.main import main
 from semiotics.learning.experience import (
     TargetRule,
     experience,
+    experience_facts,
     induce_rules,
     render_rules,
     rule_start,
@@ -277,3 +278,28 @@ def test_table_experience_in_python(typea_table: Path) -> None:
     exp, label = table_experience(evaluate(load(PAPER)), "typeA", typea_table, 1)
     q, counts = _table(typea_table, 1)
     assert label.endswith("run 1") and np.array_equal(exp.q, q) and np.array_equal(exp.counts, counts)
+
+
+def test_rules_of_a_problem_space_agent() -> None:
+    """Rules of the xy agent are written over at(X, Y) and evaluate as predicted."""
+    model = load(PAPER)
+    interpretation = evaluate(model)
+    meaning = agent_meaning(interpretation, "xy")
+    rng = np.random.default_rng(1)
+    q = rng.random((*meaning.shape, 5))
+    q[3, :, 1] += 2.0  # column x = 3: right
+    counts = rng.integers(0, 3, size=q.shape)
+    rules = induce_rules(experience("xy", meaning.axes, meaning.actions.names, q, counts), 4, 1)
+    text = PAPER.read_text() + render_rules(rules, "learned_xy", "xy")
+    assert "at(3, ?y)" in text
+    learned = agent_meaning(evaluate(load(text)), "learned_xy")
+    prefer = np.stack([learned.holds(f"prefer({a})").reshape(-1) for a in learned.actions.names], axis=1)
+    assert (prefer.sum(axis=1) == 1).all() and (prefer.argmax(axis=1) == rules.predict()).all()
+
+
+def test_empty_table_gives_only_the_default() -> None:
+    axes = (Axis("S2", ("food", "empty"), ("F", "0")),)
+    exp = experience("a", axes, ("up", "stay"), np.zeros((2, 2)), np.zeros((2, 2), dtype=int))
+    rules = induce_rules(exp, 5)
+    assert rules.rules == () and rules.fidelity == (1.0,) and experience_facts(exp) == []
+    assert "prefer(up)." in render_rules(rules, "b", None)
