@@ -31,6 +31,7 @@ import numpy as np
 
 from semiotics.errors import ConfigurationError, DataError, SemioticsError
 from semiotics.files import atomic_write_bytes, atomic_write_text
+from semiotics.learning.experience import rules_transfer
 from semiotics.learning.metrics import arm_metrics, compare_arms
 from semiotics.learning.tables import load_table, save_table
 from semiotics.learning.train import Budget, Result, initial_tables, train
@@ -152,8 +153,10 @@ class _Plan:
         self.source_obs = build_observer(interpretation, spec.source.agent, world, meaning=meaning)
         self.target_obs = build_observer(interpretation, spec.target.agent, world, meaning=meaning)
         self.compare_obs = [build_observer(interpretation, arm.agent, world, meaning=meaning) for arm in spec.compare]
+        # 'transfer rules' needs only the sensors its rules mention: target sensors without a partner are fine.
+        unmatched = "broadcast" if spec.transfer == "rules" else spec.unmatched
         self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, mapping=spec.mapping,
-                                     unmatched=spec.unmatched, actions=spec.actions)
+                                     unmatched=unmatched, actions=spec.actions)
         self.images = [(i.axes, i.actions) for i in symmetry_images(interpretation, spec.source.agent, spec.symmetry)]
         self.source_seeds = run_seeds(phase_seed(spec.seed, 0), max(spec.runs, spec.aggregate))
         self.target_seeds = run_seeds(phase_seed(spec.seed, 1), spec.runs)
@@ -208,6 +211,13 @@ class _Plan:
             q_i, c_i = source_q[i], source_counts[i]
             if self.images:  # pool the experience with its symmetric images
                 q_i, c_i = symmetrize(q_i, c_i, self.images)
+            if spec.transfer == "rules":
+                start_i, kept, dropped = rules_transfer(q_i, c_i, self.mapping, spec.rules, init[i].reshape(shape),
+                                                        source_mask=self.source_obs.allowed,
+                                                        target_mask=self.target_obs.allowed)
+                starts.append(start_i)
+                out[i]["rules_kept_dropped"] = np.array([kept, dropped], dtype=np.int64)
+                continue
             starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting,
                                    source_mask=self.source_obs.allowed, target_mask=self.target_obs.allowed))
         start = np.stack(starts)
@@ -389,6 +399,11 @@ def _finish(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Pl
             metrics[arm] = {k: v.as_dict() for k, v in arm_metrics(result_arms[arm], threshold).items()}
             if arm != "source":
                 metrics[f"{arm}_vs_baseline"] = compare_arms(result_arms[arm], result_arms["baseline"])
+    if spec.transfer == "rules":  # how many of the source's rules reached the target, per run
+        kept_dropped = np.stack([done[i]["rules_kept_dropped"] for i in range(spec.runs)])
+        metrics["rules"] = {"kept": kept_dropped[:, 0].tolist(), "dropped": kept_dropped[:, 1].tolist(),
+                            "mean_kept": float(kept_dropped[:, 0].mean()),
+                            "mean_dropped": float(kept_dropped[:, 1].mean())}
     tables: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     if save_tables:
         for arm in arms:
@@ -443,4 +458,4 @@ def title_of(result: ExperimentResult) -> str:
                     if v != {"mapping": "by_name", "unmatched": "error", "symmetry": "none", "actions": "by_name",
                              "counting": "visited", "meaning": "on"}[k])
     return (f"{s.name}: {s.source.agent} with {s.source.learner} -> {s.target.agent} with {s.target.learner}, "
-            f"transfer {s.transfer}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")
+            f"transfer {s.transfer}{f' {s.rules}' if s.transfer == 'rules' else ''}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")
