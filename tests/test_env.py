@@ -215,11 +215,15 @@ def test_bad_model_and_bad_text_are_refused():
 def test_bad_actions_and_stream_seeds_are_refused():
     env = ForagingEnv(PAPER)
     env.reset(seed=0)
-    for action in (5, -1, 1.5):
+    for action in (5, -1, 1.5, 4.0, None, [1], float("nan"), 1 + 0j, np.array([2]), True):
         with pytest.raises(ValueError, match="action must be an integer"):
             env.step(action)
+    env.step(np.int64(2))
+    env.step(np.array(3))  # a 0-d integer array, as Discrete.sample() gives an integer
     with pytest.raises(ConfigurationError, match="stream_seed"):
         env.reset(options={"stream_seed": -1})
+    with pytest.raises(ConfigurationError, match="options must be a dict"):
+        env.reset(options=5)
 
 
 def test_import_semiotics_does_not_need_gymnasium():

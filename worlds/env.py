@@ -274,9 +274,7 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply one action: observation, reward, terminated (always False), truncated, info."""
         world = self._world()
-        a = int(action)
-        if not 0 <= a < self.setup.n_actions or a != action:
-            raise ValueError(f"action must be an integer in [0, {self.setup.n_actions}), not {action!r}")
+        a = _action_index(action, self.setup.n_actions)
         reward = world.step(a)
         self.steps += 1
         self.state = self._index(world.grid, world.agent) + reward * self._arrival
@@ -294,6 +292,15 @@ class ForagingEnv(gymnasium.Env[np.ndarray, np.int64]):
         return rgb_array(world.grid, world.agent, self.observer.layout)
 
 
+def _action_index(action: Any, n_actions: int) -> int:
+    """An action as the space holds it: an integer (or a 0-d integer array) in [0, n_actions)."""
+    value = action.item() if isinstance(action, np.ndarray) and action.ndim == 0 else action
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+            or not 0 <= int(value) < n_actions:
+        raise ValueError(f"action must be an integer in [0, {n_actions}), not {action!r}")
+    return int(value)
+
+
 def _readings_table(observer: Observer, limit: int = 1 << 16) -> np.ndarray | None:
     """Every state's readings, row ``s`` for state ``s`` (None for a table too large to keep)."""
     if observer.n_states > limit:
@@ -309,6 +316,8 @@ def stream_start(value: Any, what: str = "options['stream_seed']") -> int:
 
 
 def _stream_option(options: dict[str, Any] | None) -> int | None:
+    if options is not None and not isinstance(options, dict):
+        raise ConfigurationError(f"options must be a dict, not {options!r}")
     if not options or "stream_seed" not in options:
         return None
     return stream_start(options["stream_seed"])
