@@ -86,7 +86,7 @@ class Model:
         if sign.kind != "agent":
             agents = [s.name for s in self.signs_of_kind("agent")]
             raise SignReferenceError(
-                f"'{name}' is not an agent (it is an {sign.kind} sign)",
+                f"'{name}' is not an agent (it is {'an' if sign.kind[0] in 'aeiou' else 'a'} {sign.kind} sign)",
                 None,
                 "agents: " + ", ".join(agents) if agents else None,
             )

@@ -82,7 +82,8 @@ def symmetry_images(interpretation: Interpretation, agent: str, group: str) -> l
         for name, index in actions.items():
             found = [str(b) for gg, a, b in action_images if gg == g and a == name]
             if len(found) != 1 or found[0] not in actions:
-                raise LogicError(f"under {g}, action {name} has no image action")
+                raise LogicError(f"under {g}, action {name} of '{agent}' has no image among its actions", sign.position,
+                                 "the symmetry needs the agent's actions to be closed under it (or use symmetry none)")
             moves[index] = actions[found[0]]
         images.append(Image(g, tuple(axes), tuple(moves)))
     return images
