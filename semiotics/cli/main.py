@@ -11,7 +11,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from semiotics.cli import experience_commands, learning_commands, logic_commands, model_commands
+from semiotics.cli import experience_commands, learning_commands, logic_commands, model_commands, team_commands
 from semiotics.cli.output import Command
 from semiotics.errors import SemioticsError
 from semiotics.version import __version__
@@ -20,7 +20,7 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: Every command, in the order ``semiotics --help`` lists them.
 COMMANDS: tuple[Command, ...] = (*model_commands.COMMANDS, *logic_commands.COMMANDS, *learning_commands.COMMANDS,
-                                 *experience_commands.COMMANDS)
+                                 *experience_commands.COMMANDS, *team_commands.COMMANDS)
 
 
 

@@ -34,10 +34,12 @@ from semiotics.grammar.syntax import (
 from semiotics.model.settings import (
     did_you_mean,
     experiment_from_block,
+    is_team_block,
+    team_from_block,
     learner_from_block,
     world_from_block,
 )
-from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
+from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, TeamSpec, WorldSpec
 
 __all__ = ["read_statements", "build_model_parts", "sign_facts", "raise_collected"]
 
@@ -306,6 +308,32 @@ def _check_world(world: WorldSpec, signs: dict[str, Sign], errors: list[Semiotic
         )
 
 
+def _check_team(spec: TeamSpec, signs: dict[str, Sign], worlds: dict[str, WorldSpec],
+                learners: dict[str, LearnerSpec], errors: list[SemioticsError]) -> None:
+    """A team experiment's names, each error at the line that wrote it."""
+    if spec.world not in worlds:
+        errors.append(SignReferenceError(f"experiment '{spec.name}' names unknown world '{spec.world}'",
+                                         spec.position, did_you_mean(spec.world, worlds)))
+    agents = [s.name for s in signs.values() if s.kind == "agent"]
+    for arm in spec.agents:
+        sign = signs.get(arm.agent)
+        if sign is None or sign.kind != "agent":
+            errors.append(SignReferenceError(
+                f"experiment '{spec.name}' names unknown agent '{arm.agent}'" if sign is None
+                else f"experiment '{spec.name}': '{arm.agent}' is not an agent (it is an {sign.kind} sign)",
+                arm.position, did_you_mean(arm.agent, agents)))
+        if arm.learner not in learners:
+            errors.append(SignReferenceError(f"experiment '{spec.name}' names unknown learner '{arm.learner}'",
+                                             arm.position, did_you_mean(arm.learner, learners)))
+    world = worlds.get(spec.world)
+    members = sum(arm.count for arm in spec.agents)
+    if world is not None and members + world.food > world.width * world.height - world.obstacles:
+        errors.append(ConfigurationError(
+            f"experiment '{spec.name}': {members} agents and {world.food} food items do not fit in world "
+            f"'{world.name}' ({world.width * world.height - world.obstacles} free cells)",
+            spec.agents[-1].position if spec.agents else spec.position))
+
+
 def _check_experiment(
     spec: ExperimentSpec,
     signs: dict[str, Sign],
@@ -374,6 +402,7 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
     worlds: dict[str, WorldSpec] = {}
     learners: dict[str, LearnerSpec] = {}
     experiments: dict[str, ExperimentSpec] = {}
+    teams: dict[str, TeamSpec] = {}
     first_block: dict[tuple[str, str], Position | None] = {}
     for statement in statements:
         if isinstance(statement, SignDecl):
@@ -406,6 +435,10 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
                 worlds[statement.name] = world_from_block(statement, errors)
             elif statement.kind == "learner":
                 learners[statement.name] = learner_from_block(statement, errors)
+            elif is_team_block(statement):
+                team = team_from_block(statement, errors)
+                if team is not None:
+                    teams[statement.name] = team
             else:
                 spec = experiment_from_block(statement, errors)
                 if spec is not None:
@@ -415,6 +448,8 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
         _check_world(world, signs, errors)
     for experiment in experiments.values():
         _check_experiment(experiment, signs, worlds, learners, errors)
+    for team in teams.values():
+        _check_team(team, signs, worlds, learners, errors)
     raise_collected(errors)
     facts = sign_facts(signs.values())
     for clause in clauses:
@@ -428,5 +463,6 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
         "worlds": tuple(worlds.values()),
         "learners": tuple(learners.values()),
         "experiments": tuple(experiments.values()),
+        "teams": tuple(teams.values()),
         "facts": tuple(facts),
     }

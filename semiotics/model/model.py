@@ -12,7 +12,7 @@ from semiotics.errors import SemioticsError, SignReferenceError
 from semiotics.grammar.syntax import Clause, Query
 from semiotics.model.loader import build_model_parts, read_statements
 from semiotics.model.settings import did_you_mean
-from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
+from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, TeamSpec, WorldSpec
 
 __all__ = ["Model", "load"]
 
@@ -46,6 +46,7 @@ class Model:
     experiments: tuple[ExperimentSpec, ...]
     facts: tuple[Fact, ...] = field(compare=False, repr=False)
     files: tuple[str, ...] = field(default=(), compare=False)
+    teams: tuple[TeamSpec, ...] = ()
 
     # ---- look-ups -------------------------------------------------------
     @cached_property
@@ -114,6 +115,10 @@ class Model:
     def experiment(self, name: str) -> ExperimentSpec:
         """The experiment block called ``name``."""
         return self._named(self.experiments, name, "experiment")  # type: ignore[no-any-return]
+
+    def team(self, name: str) -> TeamSpec:
+        """The team experiment (an experiment block with agent lines) called ``name``."""
+        return self._named(self.teams, name, "team experiment")  # type: ignore[no-any-return]
 
     def summary(self) -> dict[str, int]:
         """Counts of what the file holds, as ``semiotics check`` prints them."""

@@ -13,13 +13,16 @@ from typing import Any
 
 from semiotics.errors import ConfigurationError, SemioticsError
 from semiotics.grammar.syntax import Block, Call, Const, Setting, SettingValue, Text, Word
-from semiotics.model.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, WorldSpec
+from semiotics.model.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, TeamArmSpec, TeamSpec, WorldSpec
 from semiotics.positions import Position
 
 __all__ = [
     "world_from_block",
     "learner_from_block",
     "experiment_from_block",
+    "team_from_block",
+    "is_team_block",
+    "TEAM_SETTINGS",
     "WORLD_SETTINGS",
     "LEARNER_SETTINGS",
     "EXPERIMENT_SETTINGS",
@@ -366,3 +369,85 @@ def experiment_from_block(
     if "compare" in values:
         values["compare"] = tuple(values["compare"])
     return ExperimentSpec(block.name, position=block.position, **values)
+
+
+# ---- team experiment (an experiment block with agent lines) -----------------------
+
+def _team_arm(setting: Setting) -> TeamArmSpec:
+    usage = "agent AGENT with LEARNER [x COUNT]"
+    values = setting.values
+    if len(values) not in (3, 5) or not (isinstance(values[1], Const) and values[1].value == "with"):
+        raise ConfigurationError(f"'agent' is written {usage}", setting.position)
+    agent, learner = _word(setting, 0, "an agent name"), _word(setting, 2, "a learner name")
+    count = 1
+    if len(values) == 5:
+        if not (isinstance(values[3], Const) and values[3].value == "x"):
+            raise ConfigurationError(f"'agent' is written {usage}", _pos(values[3]))
+        count_value = values[4]
+        if not (isinstance(count_value, Const) and isinstance(count_value.value, int)
+                and not isinstance(count_value.value, bool)) or count_value.value <= 0:
+            raise ConfigurationError(f"the count after 'x' must be a positive integer, not {count_value}",
+                                     _pos(count_value))
+        count = count_value.value
+    return TeamArmSpec(agent, learner, count, setting.position)
+
+
+def _share(setting: Setting) -> dict[str, Any]:
+    usage = "share every STEPS"
+    values = setting.values
+    if len(values) != 2 or not (isinstance(values[0], Const) and values[0].value == "every"):
+        raise ConfigurationError(f"'share' is written {usage}", setting.position)
+    steps = _integer(setting, 1)
+    if steps <= 0:
+        raise ConfigurationError(f"'share every' needs a positive number of steps, not {steps}",
+                                 _pos(values[1]))
+    return {"share": steps}
+
+
+TEAM_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
+    "world": lambda s: {"world": _single_word(s, "a world name")},
+    "agent": lambda s: {"agents": _team_arm(s)},
+    "share": _share,
+    "steps": lambda s: {"steps": _positive(s)},
+    "runs": lambda s: {"runs": _positive(s)},
+    "episode": lambda s: {"episode": _positive(s)},
+    "seed": lambda s: {"seed": _non_negative(s)},
+}
+
+
+def is_team_block(block: Block) -> bool:
+    """An experiment block with ``agent`` lines is a team experiment."""
+    return block.kind == "experiment" and any(s.key == "agent" for s in block.settings)
+
+
+def team_from_block(block: Block, errors: list[SemioticsError]) -> TeamSpec | None:
+    """Read a team experiment block; None when its world is missing."""
+    values: dict[str, Any] = {}
+    arms: list[TeamArmSpec] = []
+    seen: dict[str, Setting] = {}
+    for setting in block.settings:
+        if setting.key not in TEAM_SETTINGS:
+            hint = did_you_mean(setting.key, TEAM_SETTINGS) or "valid settings: " + ", ".join(TEAM_SETTINGS)
+            errors.append(ConfigurationError(f"unknown setting '{setting.key}' in team experiment '{block.name}' "
+                                             "(an experiment with agent lines)", setting.position, hint))
+            continue
+        if setting.key in seen and setting.key != "agent":
+            errors.append(ConfigurationError(
+                f"'{setting.key}' is set twice in experiment '{block.name}' (first at line {_line(seen[setting.key])})",
+                setting.position))
+            continue
+        seen[setting.key] = setting
+        try:
+            parsed = TEAM_SETTINGS[setting.key](setting)
+        except ConfigurationError as err:
+            errors.append(err)
+            continue
+        if setting.key == "agent":
+            arms.append(parsed["agents"])
+        else:
+            values.update(parsed)
+    if "world" not in values:
+        errors.append(ConfigurationError(f"experiment '{block.name}' needs 'world'",
+                                         block.name_position or block.position))
+        return None
+    return TeamSpec(block.name, agents=tuple(arms), position=block.position, **values)

@@ -13,6 +13,8 @@ from semiotics.positions import Position
 
 __all__ = [
     "Sign",
+    "TeamArmSpec",
+    "TeamSpec",
     "Fact",
     "InitSpec",
     "WorldSpec",
@@ -201,3 +203,42 @@ class ExperimentSpec:
     meaning: str = "on"
     rules: int = 20
     position: Position | None = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class TeamArmSpec:
+    """``agent AGENT with LEARNER [x COUNT]``: COUNT agents of one sign in a team experiment."""
+
+    agent: str
+    learner: str
+    count: int = 1
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return f"{self.agent} with {self.learner} x {self.count}"
+
+
+@dataclass(frozen=True)
+class TeamSpec:
+    """A team experiment: an ``experiment`` block with ``agent`` lines.
+
+    Every agent of ``agents`` (expanded by count, in the order written) learns
+    in one world per run; with ``share`` > 0 they share experience every
+    ``share`` steps (:mod:`semiotics.learning.team`). ``compare`` lines name
+    teams of their own (``compare NAME``: another team experiment), run with
+    the same seeds, so one figure can set them side by side.
+    """
+
+    name: str
+    world: str
+    agents: tuple[TeamArmSpec, ...]
+    share: int = 0
+    steps: int = 100_000
+    runs: int = 10
+    episode: int = 1000
+    seed: int = 0
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def members(self) -> tuple[tuple[str, str], ...]:
+        """(agent, learner) of every member, in order."""
+        return tuple((arm.agent, arm.learner) for arm in self.agents for _ in range(arm.count))
