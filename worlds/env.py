@@ -329,3 +329,12 @@ def _register() -> None:
 
 
 _register()
+
+
+def __getattr__(name: str) -> Any:
+    # The PettingZoo env lives in its own module (it needs pettingzoo); re-exported here on first use.
+    if name == "ForagingParallelEnv":
+        from semiotics.worlds.team_env import ForagingParallelEnv
+
+        return ForagingParallelEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
