@@ -6,6 +6,10 @@ to end), the reference implementation's speed and the ratio; then the compile
 time with an empty numba cache, and the time of the same first call once the
 on-disk cache is warm (each in a fresh process).
 
+Then agent-steps/s of the compiled team loop (several agents in one world,
+``train_team`` of ``examples/team.sign``, one process), side by side with the
+single-agent figure of the same batch measured in the same run.
+
     python benchmarks/engine.py [--runs 10] [--steps 1000000] [--repeats 3]
 """
 
@@ -65,6 +69,38 @@ def reference_speed(model, agent: str, learner: str, steps: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
+def team_speeds(args: argparse.Namespace) -> None:
+    from semiotics import load
+    from semiotics.learning.team import train_team
+    from semiotics.learning.train import Budget, train
+    from semiotics.logic import evaluate
+    from semiotics.worlds.observe import build_observer
+
+    model = load(ROOT / "examples" / "team.sign")
+    interp = evaluate(model)
+    world = model.world("paper")
+    greedy = model.learner("greedy")
+    cases = {"typeB alone (single-agent engine)": None, "typeB alone (team engine)": ("typeB",),
+             "typeA + typeB": ("typeA", "typeB"), "typeA x2 + typeB x2": ("typeA", "typeA", "typeB", "typeB"),
+             "typeA + typeB, share every 1000": ("typeA", "typeB")}
+    train_team(interp, [build_observer(interp, "typeB", world)], [greedy], Budget(100, 2), seed=0)  # compile
+    print(f"several agents in one world (examples/team.sign, argmax, 1 process, {args.runs} runs x {args.steps:,} steps)")
+    print(f"{'team':34} {'agent-steps/s (M/s)':>20}")
+    for label, members in cases.items():
+        times = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            if members is None:
+                train(build_observer(interp, "typeB", world), greedy, Budget(args.steps, args.runs), seed=1)
+            else:
+                obs = [build_observer(interp, a, world) for a in members]
+                train_team(interp, obs, [greedy] * len(obs), Budget(args.steps, args.runs), seed=1,
+                           share_every=1000 if "share" in label else None)
+            times.append(time.perf_counter() - t0)
+        n = 1 if members is None else len(members)
+        print(f"{label:34} {args.runs * args.steps * n / statistics.median(times) / 1e6:>20.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=10)
@@ -100,6 +136,7 @@ def main() -> None:
             ref = reference_speed(model, agent, learner, args.reference_steps)
             print(f"{agent:6} {policy:8} {speeds[1] / 1e6:>13.2f} {speeds[2] / 1e6:>14.2f} {speeds[2] / speeds[1]:>6.2f} "
                   f"{ref / 1e3:>16.1f} {speeds[1] / ref:>13.0f}")
+    team_speeds(args)
     with tempfile.TemporaryDirectory() as cache:
         cold = first_call_seconds(cache)
         warm = first_call_seconds(cache)

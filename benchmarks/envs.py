@@ -6,6 +6,8 @@ Prints env-steps/s (median of repeats) for
 - its vector form, ``make_vec(..., num_envs=N, vectorization_mode="vector_entry_point")``
   (one numba kernel; steps counted as N per call), and Gymnasium's
   ``SyncVectorEnv`` over N single envs for comparison;
+- the PettingZoo parallel env (``ForagingParallelEnv``, typeA x 2 + typeB x 2
+  of ``examples/team.sign``), counted as agent-steps (4 per step call);
 - Level-Based Foraging (``lbforaging``, a benchmark-only dependency:
   ``pip install lbforaging``) through ``gymnasium.make``: its registered
   15x15 two-player env, and the same field with one player seeing the 3x3
@@ -83,6 +85,27 @@ def ours(args: argparse.Namespace) -> dict[str, Callable[[], float]]:
     return out
 
 
+def team_speed(env, steps: int) -> float:
+    """Agent-steps/s of a PettingZoo parallel env, random actions, reset at truncation."""
+    rng = np.random.default_rng(0)
+    names = env.possible_agents
+    drawn = [{n: int(a) for n, a in zip(names, rng.integers(5, size=len(names)), strict=True)} for _ in range(steps)]
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for actions in drawn:
+        env.step(actions)
+        if not env.agents:
+            env.reset()
+    return steps * len(names) / (time.perf_counter() - start)
+
+
+def pettingzoo_cases(args: argparse.Namespace) -> dict[str, Callable[[], float]]:
+    from semiotics.worlds.env import ForagingParallelEnv
+
+    env = ForagingParallelEnv(str(ROOT / "examples" / "team.sign"), "paper", agents=[("typeA", 2), ("typeB", 2)])
+    return {"semiotics PettingZoo typeA x2 + typeB x2 (agent-steps/s)": lambda: team_speed(env, args.steps // 4)}
+
+
 def lbf(args: argparse.Namespace) -> dict[str, Callable[[], float]] | str:
     try:
         import gymnasium
@@ -106,7 +129,7 @@ def main() -> None:
     parser.add_argument("--num-envs", type=int, default=64)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    mine = ours(args)
+    mine = {**ours(args), **pettingzoo_cases(args)}
     theirs = lbf(args)
     cases = {**mine, **(theirs if isinstance(theirs, dict) else {})}
     # Interleaved: every repeat measures every case once, so a busy machine

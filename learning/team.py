@@ -19,7 +19,9 @@ count-weighted with its own:
 
 the sums over the source states ``s_i`` that target state ``s`` generates
 (Eq. 6, :func:`~semiotics.learning.transfer.transfer` ``weighted``, with the
-target's own entry as one more source); an entry no source experienced keeps
+target's own entry as one more source; the sums are those of
+:func:`~semiotics.learning.transfer.experience`, so a source's forbidden
+actions (its meaning's mask) never count and a target's forbidden entries keep their values); an entry no source experienced keeps
 its value. Every agent's table is read before any is changed, so the order of
 agents does not matter. Visit counts stay each agent's own visits: received
 experience is not counted again and so never echoes back at the next share.
@@ -44,7 +46,7 @@ from semiotics.learning.team_engine import (
     team_policy,
 )
 from semiotics.learning.train import Budget
-from semiotics.learning.transfer import transfer, transferred_counts
+from semiotics.learning.transfer import experience
 from semiotics.model.specs import LearnerSpec
 from semiotics.network.mapping import Mapping, build_mapping
 from semiotics.worlds.observe import Observer
@@ -132,11 +134,9 @@ def share(q: Sequence[np.ndarray], counts: Sequence[np.ndarray], observers: Sequ
         for i, source in enumerate(observers):
             if i == j:
                 continue
-            mapping = mappings[(i, j)]
-            got = transferred_counts(counts[i], mapping, source.allowed)
-            value = transfer(q[i], counts[i], mapping, "weighted", initial=q[j], source_mask=source.allowed)
-            summed += got * value
-            total += got
+            sums, totals = experience(q[i], counts[i], mappings[(i, j)], source.allowed)
+            summed += sums
+            total += totals
         out = q[j].copy()
         seen = total > 0
         if target.allowed is not None:
@@ -211,12 +211,12 @@ def train_team(interpretation, observers: Sequence[Observer], learners: Sequence
     >>> from semiotics import load
     >>> from semiotics.logic import evaluate
     >>> from semiotics.worlds.observe import build_observer
-    >>> model = load("examples/paper.sign"); interp = evaluate(model)
+    >>> model = load("examples/team.sign"); interp = evaluate(model)
     >>> obs = [build_observer(interp, a, model.world("paper")) for a in ("typeA", "typeB")]
     >>> greedy = model.learner("greedy")
     >>> result = train_team(interp, obs, [greedy, greedy], Budget(steps=2000, runs=2), seed=1, share_every=500)
     >>> result.food.shape, result.q[1].shape
-    ((2, 2, 2), (2, 1, 3, 3, 3, 3, 5))
+    ((2, 2, 2), (2, 1, 4, 4, 4, 4, 5))
     >>> [int(c.sum()) for c in result.counts]
     [4000, 4000]
     """

@@ -24,7 +24,7 @@ import numpy as np
 from semiotics.errors import ConfigurationError, DataError
 from semiotics.network.mapping import Mapping
 
-__all__ = ["transfer", "transferred_counts", "aggregate", "symmetrize", "image_of", "METHODS"]
+__all__ = ["transfer", "experience", "aggregate", "symmetrize", "image_of", "METHODS"]
 
 METHODS = ("average", "weighted")
 
@@ -128,9 +128,11 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
     return out
 
 
-def transferred_counts(counts: np.ndarray, mapping: Mapping, source_mask: np.ndarray | None = None) -> np.ndarray:
-    """The source visits behind each target entry: ``sum c(s_s, a)`` over the
-    source entries it generates (the denominator of Eq. 6), target-shaped.
+def experience(q: np.ndarray, counts: np.ndarray, mapping: Mapping,
+               source_mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The numerator and denominator of Eq. 6 for every target entry: ``sum c Q``
+    and ``sum c`` over the source entries it generates (target-shaped), so a
+    caller can pool them with other experience (see :mod:`semiotics.learning.team`).
 
     Examples
     --------
@@ -139,13 +141,14 @@ def transferred_counts(counts: np.ndarray, mapping: Mapping, source_mask: np.nda
     >>> from semiotics.network.mapping import build_mapping
     >>> m = build_mapping(evaluate(load("examples/paper.sign")), "typeA", "typeB")
     >>> c = np.zeros(m.source_shape + (5,), int); c[0, 0, 0, 0, 0, 0, 0, 0, 0, 2] = 3
-    >>> float(transferred_counts(c, m)[0, 0, 0, 0, 0, 2])
-    3.0
+    >>> sums, totals = experience(np.full(c.shape, 0.5), c, m)
+    >>> float(sums[0, 0, 0, 0, 0, 2]), float(totals[0, 0, 0, 0, 0, 2])
+    (1.5, 3.0)
     """
     weight = np.asarray(counts, dtype=np.float64)
     if source_mask is not None:
         weight = weight * np.asarray(source_mask, dtype=bool).reshape(weight.shape)
-    return np.array(_contract(weight, mapping))
+    return _contract(np.asarray(q, dtype=np.float64) * weight, mapping), _contract(weight, mapping)
 
 
 def aggregate(q: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -35,8 +35,8 @@ from semiotics.model.settings import (
     did_you_mean,
     experiment_from_block,
     is_team_block,
-    team_from_block,
     learner_from_block,
+    team_from_block,
     world_from_block,
 )
 from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, TeamSpec, WorldSpec

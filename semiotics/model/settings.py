@@ -13,7 +13,15 @@ from typing import Any
 
 from semiotics.errors import ConfigurationError, SemioticsError
 from semiotics.grammar.syntax import Block, Call, Const, Setting, SettingValue, Text, Word
-from semiotics.model.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, TeamArmSpec, TeamSpec, WorldSpec
+from semiotics.model.specs import (
+    ArmSpec,
+    ExperimentSpec,
+    InitSpec,
+    LearnerSpec,
+    TeamArmSpec,
+    TeamSpec,
+    WorldSpec,
+)
 from semiotics.positions import Position
 
 __all__ = [
