@@ -57,9 +57,14 @@ def test_the_env_replays_the_reference_world():
     total = 0.0
     for _ in range(500):
         actions = {name: int(rng.integers(5)) for name in env.agents}
-        _, rewards, *_ = env.step(actions)
+        observations, rewards, _, _, infos = env.step(actions)
         got = world.step([actions[n] for n in env.possible_agents])
         assert [rewards[n] for n in env.possible_agents] == [float(r) for r in got]
+        view = world.view()
+        for i, (name, o) in enumerate(zip(env.possible_agents, env.observers, strict=True)):
+            state = o.index(view, world.agents[i]) + got[i] * o.arrival_bonus
+            assert infos[name]["state"] == state
+            assert observations[name].tolist() == list(np.unravel_index(state, o.shape))
         assert env.world.agents == world.agents
         total += sum(got)
     assert total > 0

@@ -19,8 +19,9 @@ PettingZoo is imported here only; re-exported by :mod:`semiotics.worlds.env`.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium import spaces
@@ -28,13 +29,34 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from semiotics.errors import ConfigurationError
-from semiotics.worlds.env import _load_model, action_mask, observation_space, stream_seed, stream_start
+from semiotics.worlds.objects import AGENT
 from semiotics.worlds.observe import Observer, build_observer
 from semiotics.worlds.render import render_text
-from semiotics.worlds.rng import PyStream
+from semiotics.worlds.rng import MASK, PyStream
 from semiotics.worlds.team import TeamWorld, common_layout, generate_team
 
+if TYPE_CHECKING:
+    from semiotics.model import Model
+
 __all__ = ["ForagingParallelEnv", "agent_names"]
+
+
+def _observation_space(observer: Observer) -> spaces.MultiDiscrete:
+    # As semiotics.worlds.env.observation_space (that module re-exports this one, so it cannot be imported here).
+    return spaces.MultiDiscrete(np.array(observer.shape, dtype=np.int64), dtype=np.int64)
+
+
+def _stream_start(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= int(value) <= MASK:
+        raise ConfigurationError(f"options['stream_seed'] must be an integer in [0, 2**64), not {value!r}")
+    return int(value)
+
+
+def _readings(observer: Observer, limit: int = 1 << 17) -> np.ndarray | None:
+    """Every state's readings, row s for state s (None for a table too large to keep)."""
+    if observer.n_states > limit:
+        return None
+    return np.stack(np.unravel_index(np.arange(observer.n_states), observer.shape), axis=1).astype(np.int64)
 
 
 def agent_names(agents: Sequence[str]) -> list[str]:
@@ -52,6 +74,16 @@ def agent_names(agents: Sequence[str]) -> list[str]:
         seen[agent] = k + 1
         out.append(f"{agent.lower()}_{k}")
     return out
+
+
+def _model(model: Any) -> Model:
+    from semiotics.model import Model, load
+
+    if isinstance(model, Model):
+        return model
+    if isinstance(model, (str, os.PathLike)):
+        return load(model)
+    raise ConfigurationError(f"model must be a Model, a path or source text, not {type(model).__name__}")
 
 
 def _members(agents: Any) -> list[str]:
@@ -124,7 +156,7 @@ class ForagingParallelEnv(ParallelEnv):  # type: ignore[misc]
         if not isinstance(world, str):
             raise ConfigurationError(f"world must be a name in the model, not {world!r}")
         members = _members(agents)
-        loaded = _load_model(model)
+        loaded = _model(model)
         world_spec = loaded.world(world)
         for name in members:
             loaded.agent(name)
@@ -137,11 +169,19 @@ class ForagingParallelEnv(ParallelEnv):  # type: ignore[misc]
         self.possible_agents: list[str] = agent_names(members)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.render_mode = render_mode
-        self._observation_spaces = {n: observation_space(o) for n, o in zip(self.possible_agents, self.observers,
+        self._observation_spaces = {n: _observation_space(o) for n, o in zip(self.possible_agents, self.observers,
                                                                             strict=True)}
         self._action_spaces = {n: spaces.Discrete(len(o.actions)) for n, o in zip(self.possible_agents,
                                                                                  self.observers, strict=True)}
         self._moves = [tuple(o.actions.moves) for o in self.observers]
+        # Observer.index in plain Python ints (the same numbers; tests replay the reference world):
+        # per sensor its offset and, per cell code, reading times stride.
+        self._cells = [[(int(off), [int(o.lookup[k, c]) * int(o.strides[k]) for c in range(o.lookup.shape[1])])
+                        for k, off in enumerate(o.offsets)] for o in self.observers]
+        self._readings = [_readings(o) for o in self.observers]
+        self._masks = [None if o.allowed is None else o.allowed.astype(np.int8) for o in self.observers]
+        layout = self.observers[0].layout
+        self._layout_numbers = (layout.padded_width, layout.margin, layout.height)
         self.agents: list[str] = []
         self.world: TeamWorld | None = None
         self.steps = 0
@@ -155,20 +195,36 @@ class ForagingParallelEnv(ParallelEnv):  # type: ignore[misc]
         """The agent's action space (one object per agent, built once)."""
         return self._action_spaces[agent]
 
-    def _observe(self) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]], list[int]]:
+    def _states(self, rewards: list[int] | None = None) -> list[int]:
         assert self.world is not None
-        view = self.world.view()
-        states = [o.index(view, cell) for o, cell in zip(self.observers, self.world.agents, strict=True)]
-        return self._package(states)
+        grid, agents = self.world.grid, self.world.agents
+        held = set(agents)
+        pw, margin, height = self._layout_numbers
+        out = []
+        for i, (o, cell) in enumerate(zip(self.observers, agents, strict=True)):
+            if o.coordinates:
+                y, x = divmod(cell, pw)
+                s = (x - margin) * height + (y - margin)
+            else:
+                s = 0
+                for offset, weights in self._cells[i]:
+                    seen = cell + offset
+                    s += weights[AGENT if seen in held else grid[seen]]
+            if rewards is not None:
+                s += rewards[i] * o.arrival_bonus
+            out.append(s)
+        return out
 
     def _package(self, states: list[int]) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]], list[int]]:
         observations, infos = {}, {}
-        for name, o, s in zip(self.possible_agents, self.observers, states, strict=True):
-            observations[name] = np.array(np.unravel_index(s, o.shape), dtype=np.int64)
+        for i, (name, o, s) in enumerate(zip(self.possible_agents, self.observers, states, strict=True)):
+            table = self._readings[i]
+            observations[name] = (table[s].copy() if table is not None
+                                  else np.array(np.unravel_index(s, o.shape), dtype=np.int64))
             info: dict[str, Any] = {"state": s}
-            mask = action_mask(o, s)
+            mask = self._masks[i]
             if mask is not None:
-                info["action_mask"] = mask
+                info["action_mask"] = mask[s].copy()
             infos[name] = info
         return observations, infos, states
 
@@ -179,13 +235,13 @@ class ForagingParallelEnv(ParallelEnv):  # type: ignore[misc]
             self.np_random, _ = seeding.np_random(seed)
         start = None
         if options and "stream_seed" in options:
-            start = stream_start(options["stream_seed"])
-        stream = PyStream(stream_seed(self.np_random) if start is None else start)
+            start = _stream_start(options["stream_seed"])
+        stream = PyStream(int(self.np_random.integers(0, MASK, dtype=np.uint64, endpoint=True)) if start is None else start)
         layout = self.observers[0].layout
         self.world = TeamWorld(layout, stream, self._moves, generate_team(layout, stream, len(self.observers)))
         self.agents = list(self.possible_agents)
         self.steps = 0
-        observations, infos, _ = self._observe()
+        observations, infos, _ = self._package(self._states())
         return observations, infos
 
     def step(self, actions: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, float], dict[str, bool],
@@ -198,15 +254,16 @@ class ForagingParallelEnv(ParallelEnv):  # type: ignore[misc]
             if name not in actions:
                 raise ValueError(f"no action for agent '{name}'")
             a = actions[name]
-            if not space.contains(np.int64(a)) or int(a) != a:
+            try:
+                valid = int(a) == a and 0 <= int(a) < space.n
+            except (TypeError, ValueError):
+                valid = False
+            if not valid:
                 raise ValueError(f"the action of '{name}' must be an integer in [0, {space.n}), not {a!r}")
             chosen.append(int(a))
         got = self.world.step(chosen)
         self.steps += 1
-        view = self.world.view()
-        states = [o.index(view, cell) + r * o.arrival_bonus
-                  for o, cell, r in zip(self.observers, self.world.agents, got, strict=True)]
-        observations, infos, _ = self._package(states)
+        observations, infos, _ = self._package(self._states(got))
         truncated = self.max_episode_steps is not None and self.steps >= self.max_episode_steps
         rewards = {n: float(r) for n, r in zip(self.possible_agents, got, strict=True)}
         terminations = {n: False for n in self.possible_agents}
