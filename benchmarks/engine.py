@@ -10,7 +10,7 @@ Then agent-steps/s of the compiled team loop (several agents in one world,
 ``train_team`` of ``examples/team.sign``, one process), side by side with the
 single-agent figure of the same batch measured in the same run.
 
-    python benchmarks/engine.py [--runs 10] [--steps 1000000] [--repeats 3]
+    python benchmarks/engine.py [--runs 10] [--steps 1000000] [--repeats 3] [--team-only]
 """
 
 from __future__ import annotations
@@ -107,7 +107,11 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=1_000_000, help="steps per run")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--reference-steps", type=int, default=30_000)
+    parser.add_argument("--team-only", action="store_true", help="only the several-agents table")
     args = parser.parse_args()
+    if args.team_only:
+        team_speeds(args)
+        return
 
     from semiotics import load
     from semiotics.learning.train import Budget, train

@@ -86,7 +86,8 @@ def run_team_experiment(model: Model, name: str, out: str | Path | None = None, 
             if isinstance(value, bool) or not isinstance(value, int) or value < (0 if key == "seed" else 1):
                 raise ConfigurationError(f"{key} must be a {'non-negative' if key == 'seed' else 'positive'} "
                                          f"integer, not {value!r}")
-            spec = replace(spec, **{key: value})
+            changes: dict[str, Any] = {key: value}
+            spec = replace(spec, **changes)
     if not spec.agents:
         raise ConfigurationError(f"experiment '{spec.name}' has no agents", spec.position)
     interp = evaluate(model)

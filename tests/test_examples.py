@@ -22,3 +22,13 @@ def test_example_experiments_run(path):
         if spec.sources == "aggregate":
             assert result.arm("source").shape == (spec.aggregate, 3)
         assert result.arm("target").sum() >= 0
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_example_team_experiments_run(path):
+    from semiotics.learning.team_experiment import run_team_experiment
+
+    model = load(path)
+    for team in model.teams:
+        result = run_team_experiment(model, team.name, runs=2, steps=600)
+        assert result.curves.shape == (sum(a.count for a in team.agents), 2, 1)
