@@ -49,12 +49,14 @@ from semiotics.learning.train import Budget
 from semiotics.learning.transfer import experience
 from semiotics.model.specs import LearnerSpec
 from semiotics.network.mapping import Mapping, build_mapping
+from semiotics.worlds.objects import AGENT
 from semiotics.worlds.observe import Observer
 from semiotics.worlds.rng import PyStream, child, run_seeds
 from semiotics.worlds.team import TeamGenerated, common_layout, generate_team
 from semiotics.worlds.team_kernels import TeamWorlds, team_sensing
 
-__all__ = ["TeamResult", "train_team", "initial_team_tables", "unpack", "share", "sharing_mappings", "prepare_team", "run_team_engine"]
+__all__ = ["TeamResult", "train_team", "team_worlds", "initial_team_tables", "unpack", "share", "sharing_mappings",
+           "prepare_team", "run_team_engine"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,10 +89,11 @@ def prepare_team(observers: Sequence[Observer], seeds: Sequence[np.random.SeedSe
     return worlds, np.array(states, dtype=np.uint64)
 
 
-def _world_arrays(worlds: Sequence[TeamGenerated], states: np.ndarray) -> TeamWorlds:
+def team_worlds(worlds: Sequence[TeamGenerated], states: np.ndarray) -> TeamWorlds:
+    """The generated worlds as the compiled loop's arrays (the agents written into the grids)."""
     grids = np.stack([w.grid for w in worlds])
     for r, w in enumerate(worlds):
-        grids[r, list(w.agents)] = 4  # AGENT: the compiled grid holds the agents
+        grids[r, list(w.agents)] = AGENT  # the compiled grid holds the agents
     free = np.stack([w.free for w in worlds])  # one layout, no interior randomness in the count
     n_free = np.array([len(w.free) for w in worlds], dtype=np.int64)
     agents = np.array([w.agents for w in worlds], dtype=np.int64)
@@ -233,7 +236,7 @@ def train_team(interpretation, observers: Sequence[Observer], learners: Sequence
     q = initial_team_tables(team, learners, seeds)
     counts = np.zeros(q.shape, dtype=np.int64)
     generated, states = prepare_team(team, seeds)
-    traces = run_team_engine(team, learners, _world_arrays(generated, states), q, counts, budget.steps,
+    traces = run_team_engine(team, learners, team_worlds(generated, states), q, counts, budget.steps,
                              budget.episode, share_every=share_every, mappings=mappings)
     qs = tuple(np.stack([unpack(q[r], team)[i] for r in range(budget.runs)]) for i in range(len(team)))
     cs = tuple(np.stack([unpack(counts[r], team)[i] for r in range(budget.runs)]) for i in range(len(team)))

@@ -7,12 +7,12 @@ from semiotics import load
 from semiotics.errors import ConfigurationError, LogicError
 from semiotics.learning.team import (
     TeamResult,
-    _world_arrays,
     initial_team_tables,
     prepare_team,
     run_team_engine,
     share,
     sharing_mappings,
+    team_worlds,
     train_team,
     unpack,
 )
@@ -41,7 +41,7 @@ def _compare(observers, learners, steps, episode, runs=2, seed=3):
     q_ref = q.copy()
     counts = np.zeros(q.shape, dtype=np.int64)
     generated, states = prepare_team(observers, seeds)
-    worlds = _world_arrays(generated, states)
+    worlds = team_worlds(generated, states)
     traces = run_team_engine(observers, learners, worlds, q, counts, steps, episode, record=True)
     for r in range(runs):
         world = TeamWorld(observers[0].layout, PyStream(int(states[r])), [o.actions.moves for o in observers],
