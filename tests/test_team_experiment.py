@@ -82,3 +82,11 @@ def test_semiotics_team_command_runs(tmp_path, capsys):
 def test_semiotics_team_rejects_unknown_names(capsys):
     assert main(["team", str(TEAM), "-e", "nope"]) == 1
     assert "unknown team experiment 'nope'" in capsys.readouterr().err
+
+
+def test_format_keeps_team_experiments():
+    from semiotics.model.formatting import format_model
+
+    model = load(TEAM)
+    again = load(format_model(model))
+    assert again == model and again.teams == model.teams and again.team("share1000").share == 1000

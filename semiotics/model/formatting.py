@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from semiotics.model.specs import ExperimentSpec, LearnerSpec, Sign, WorldSpec
+from semiotics.model.specs import ExperimentSpec, LearnerSpec, Sign, TeamSpec, WorldSpec
 
 if TYPE_CHECKING:
     from semiotics.model import Model
@@ -87,6 +87,13 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
     return lines
 
 
+def _team(team: TeamSpec) -> list[str]:
+    lines = [f"world {team.world}"] + [f"agent {arm}" for arm in team.agents]
+    if team.share:
+        lines.append(f"share every {team.share}")
+    return lines + [f"steps {team.steps}", f"runs {team.runs}", f"episode {team.episode}", f"seed {team.seed}"]
+
+
 def _block(kind: str, name: str, settings: list[str]) -> str:
     return "\n".join([f"{kind} {name} {{"] + [f"    {s}" for s in settings] + ["}"])
 
@@ -117,6 +124,8 @@ def format_model(model: Model) -> str:
         chunks.append(_block("learner", learner.name, _learner(learner)))
     for exp in model.experiments:
         chunks.append(_block("experiment", exp.name, _experiment(exp)))
+    for team in model.teams:
+        chunks.append(_block("experiment", team.name, _team(team)))
     return "\n\n".join(chunks) + "\n"
 
 
