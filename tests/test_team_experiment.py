@@ -90,3 +90,8 @@ def test_format_keeps_team_experiments():
     model = load(TEAM)
     again = load(format_model(model))
     assert again == model and again.teams == model.teams and again.team("share1000").share == 1000
+
+
+def test_check_counts_team_experiments(capsys):
+    assert main(["check", str(TEAM)]) == 0
+    assert "0 experiments, 4 team experiments" in capsys.readouterr().out

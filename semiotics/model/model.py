@@ -132,7 +132,7 @@ class Model:
             "worlds": len(self.worlds),
             "learners": len(self.learners),
             "experiments": len(self.experiments),
-        }
+        } | ({"team experiments": len(self.teams)} if self.teams else {})
 
 
 
