@@ -186,3 +186,29 @@ def test_bad_team_settings_are_refused():
     _, interp2, mixed = _team(MIXED, ("rook4", "xy"), "small")
     with pytest.raises(ConfigurationError, match="problem-space"):
         sharing_mappings(interp2, mixed)
+
+
+def test_sharing_in_the_engine_matches_the_reference_with_share_points():
+    model, interp, observers = _team(ROOT / "examples" / "team.sign", ("typeA", "typeB"), "paper")
+    learners = [model.learner("greedy")] * 2
+    result = train_team(interp, observers, learners, Budget(steps=3000, runs=1, episode=1000), seed=5,
+                        share_every=1000)
+    seeds = run_seeds(5, 1)
+    q = initial_team_tables(observers, learners, seeds)[0]
+    generated, states = prepare_team(observers, seeds)
+    world = TeamWorld(observers[0].layout, PyStream(int(states[0])), [o.actions.moves for o in observers],
+                      generated[0])
+    tables = [t.copy() for t in unpack(q, observers)]
+    counts = [np.zeros(t.shape, dtype=np.int64) for t in tables]
+    mappings = sharing_mappings(interp, observers)
+    food = []
+    for chunk in range(3):  # no arrival bonus and Q-learning: a chunked reference run is one run
+        flat = [t.reshape(o.n_states, -1) for t, o in zip(tables, observers, strict=True)]
+        flat_counts = [c.reshape(o.n_states, -1) for c, o in zip(counts, observers, strict=True)]
+        food.append(run_team_reference(world, observers, learners, flat, flat_counts, 1000, 1000).food[:, 0])
+        if chunk < 2:
+            tables = share(tables, counts, observers, mappings)
+    assert np.array_equal(result.food[0], np.stack(food, axis=1))
+    for i in range(2):
+        assert np.array_equal(result.q[i][0], tables[i])
+        assert np.array_equal(result.counts[i][0], counts[i])
