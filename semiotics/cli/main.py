@@ -11,7 +11,13 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from semiotics.cli import experience_commands, learning_commands, logic_commands, model_commands, team_commands
+from semiotics.cli import (
+    experience_commands,
+    learning_commands,
+    logic_commands,
+    model_commands,
+    team_commands,
+)
 from semiotics.cli.output import Command
 from semiotics.errors import SemioticsError
 from semiotics.version import __version__
