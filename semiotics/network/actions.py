@@ -17,6 +17,8 @@ from semiotics.errors import LogicError
 
 if TYPE_CHECKING:
     from semiotics.logic.inference import Interpretation
+    from semiotics.model import Model
+    from semiotics.positions import Position
 
 __all__ = ["Actions", "agent_actions", "PAPER_ACTIONS"]
 
@@ -113,8 +115,8 @@ def agent_actions(interpretation: Interpretation, agent: str) -> Actions:
     return Actions(tuple(ordered), tuple(next(iter(moves[n])) for n in ordered))
 
 
-def _fact_position(model: object, name: object) -> object:
-    for fact in getattr(model, "facts", ()):
+def _fact_position(model: Model, name: object) -> Position | None:
+    for fact in model.facts:
         if fact.predicate in ("action", "move") and fact.args and fact.args[0] == name:
             return fact.position
     return None

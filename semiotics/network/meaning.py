@@ -433,13 +433,13 @@ def agent_meaning(interpretation: Interpretation, agent: str, world: WorldSpec |
                         changed = True
     derived = {name: relations[name] for name in sorted(heads)}
     for role in ROLES:
-        rule = next((r for r in rules if r.head.predicate == role), None)
-        if rule is not None and rule.head.arity != 1:
-            raise LogicError(f"'{role}' takes one argument, an action", rule.head.position or rule.position)
+        first = next((r for r in rules if r.head.predicate == role), None)
+        if first is not None and first.head.arity != 1:
+            raise LogicError(f"'{role}' takes one argument, an action", first.head.position or first.position)
         unknown = sorted({str(key[0]) for key in derived.get(role, {}) if str(key[0]) not in actions.names})
-        if unknown and rule is not None:
+        if unknown and first is not None:
             raise LogicError(f"{role}({unknown[0]}): '{unknown[0]}' is not an action of '{agent}'",
-                             rule.head.position or rule.position, "its actions: " + ", ".join(actions.names))
+                             first.head.position or first.position, "its actions: " + ", ".join(actions.names))
     return Meaning(agent, axes, actions, derived, rules, interpretation)
 
 
