@@ -1,44 +1,131 @@
 """Speed of the inference engine against clingo, side by side in one run.
 
-Transitive closure of a chain of N nodes (N*(N-1)/2 answers), end to end from
-text: parse the program, evaluate it, count the answers. Our engine runs with
-provenance on (every derived fact keeps its first derivation). clingo is a
-benchmark-only dependency (``pip install clingo``); without it its column is
-skipped. Also times ``Model.mapping`` plus the full ``generates`` enumeration
-for typeA -> typeB on examples/paper.sign.
+Each workload is a program written as text, run end to end in process: parse
+the text, evaluate it, count the answers. Our engine runs with provenance on
+(every derived fact keeps its first derivation; ``explain`` rebuilds proofs
+from it). clingo grounds and solves the same program (``#show`` of the one
+relation counted). Both answer counts are checked to agree.
 
-    python benchmarks/logic.py [--sizes 200 1000] [--repeats 3]
+- ``chain N``: transitive closure of a chain of N nodes (N*(N-1)/2 answers).
+- ``random-tc``: transitive closure of a random directed graph, 400 nodes and
+  800 edges.
+- ``same-gen``: same generation (cousins at any depth) over a random tree of
+  3000 nodes.
+- ``negation``: the pairs of nodes of a random graph (200 nodes, 300 edges)
+  with no path between them: transitive closure, then a stratified negation.
+- ``arithmetic``: counting up to 1000 by a recursive rule with ``+`` bounded
+  by a comparison, then the pairs whose sum is a multiple of 7 (``%``).
+
+clingo is a benchmark-only dependency (``pip install clingo``); without it
+its column is skipped. Also times ``build_mapping`` plus the full
+``generates`` enumeration for typeA -> typeB on examples/paper.sign.
+
+    python benchmarks/logic.py [--repeats 5] [--only random-tc same-gen]
 """
 
 from __future__ import annotations
 
 import argparse
+import random
 import statistics
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
-RULES = "path(?x, ?y) :- edge(?x, ?y).\npath(?x, ?z) :- edge(?x, ?y), path(?y, ?z).\n"
+
+@dataclass(frozen=True)
+class Workload:
+    name: str
+    facts: str  # facts, written the same way in both languages
+    ours: str  # our rules
+    clingo: str  # the same rules in clingo's syntax
+    counted: str  # the relation whose size is the answer count
+    arity: int
 
 
-def chain_text(n: int) -> str:
-    return "".join(f"edge(n{i}, n{i + 1}).\n" for i in range(n - 1)) + RULES
+def _edges_text(edges: list[tuple[int, int]], predicate: str = "edge") -> str:
+    return "".join(f"{predicate}(n{a},n{b}).\n" for a, b in edges)
 
 
-def ours(text: str, provenance: bool = True) -> int:
+def chain(n: int) -> Workload:
+    return Workload(
+        f"chain {n}", _edges_text([(i, i + 1) for i in range(n - 1)]),
+        "path(?x, ?y) :- edge(?x, ?y).\npath(?x, ?z) :- edge(?x, ?y), path(?y, ?z).\n",
+        "path(X,Y) :- edge(X,Y).\npath(X,Z) :- edge(X,Y), path(Y,Z).\n",
+        "path", 2,
+    )
+
+
+def random_graph(nodes: int, edges: int, seed: int) -> list[tuple[int, int]]:
+    rng = random.Random(seed)
+    found: set[tuple[int, int]] = set()
+    while len(found) < edges:
+        a, b = rng.randrange(nodes), rng.randrange(nodes)
+        if a != b:
+            found.add((a, b))
+    return sorted(found)
+
+
+def random_tc() -> Workload:
+    return Workload(
+        "random-tc 400/800", _edges_text(random_graph(400, 800, seed=1)),
+        "path(?x, ?y) :- edge(?x, ?y).\npath(?x, ?z) :- edge(?x, ?y), path(?y, ?z).\n",
+        "path(X,Y) :- edge(X,Y).\npath(X,Z) :- edge(X,Y), path(Y,Z).\n",
+        "path", 2,
+    )
+
+
+def same_generation(nodes: int = 3000, seed: int = 2) -> Workload:
+    rng = random.Random(seed)
+    # A random recursive tree: each node's parent is uniform among the nodes before it.
+    parents = [(rng.randrange(i), i) for i in range(1, nodes)]
+    return Workload(
+        f"same-gen {nodes}", _edges_text(parents, "parent"),
+        "sg(?x, ?y) :- parent(?p, ?x), parent(?p, ?y), ?x != ?y.\n"
+        "sg(?x, ?y) :- parent(?p, ?x), sg(?p, ?q), parent(?q, ?y).\n",
+        "sg(X,Y) :- parent(P,X), parent(P,Y), X != Y.\nsg(X,Y) :- parent(P,X), sg(P,Q), parent(Q,Y).\n",
+        "sg", 2,
+    )
+
+
+def negation() -> Workload:
+    edges = random_graph(200, 300, seed=3)
+    nodes = "".join(f"node(n{i}).\n" for i in range(200))
+    return Workload(
+        "negation 200/300", nodes + _edges_text(edges),
+        "path(?x, ?y) :- edge(?x, ?y).\npath(?x, ?z) :- edge(?x, ?y), path(?y, ?z).\n"
+        "apart(?x, ?y) :- node(?x), node(?y), not path(?x, ?y).\n",
+        "path(X,Y) :- edge(X,Y).\npath(X,Z) :- edge(X,Y), path(Y,Z).\n"
+        "apart(X,Y) :- node(X), node(Y), not path(X,Y).\n",
+        "apart", 2,
+    )
+
+
+def arithmetic(n: int = 1000) -> Workload:
+    return Workload(
+        f"arithmetic {n}", "num(0).\n",
+        f"num(?y) :- num(?x), ?y = ?x + 1, ?y < {n}.\n"
+        "sum7(?x, ?y, ?s) :- num(?x), num(?y), ?x < ?y, ?s = ?x + ?y, ?s % 7 = 0.\n",
+        f"num(Y) :- num(X), Y = X + 1, Y < {n}.\n"
+        "sum7(X,Y,S) :- num(X), num(Y), X < Y, S = X + Y, S \\ 7 = 0.\n",
+        "sum7", 3,
+    )
+
+
+def ours(workload: Workload, provenance: bool = True) -> int:
     from semiotics import load
     from semiotics.logic.inference import evaluate
 
-    interpretation = evaluate(load(text), provenance=provenance, use_prelude=False)
-    return len(interpretation.facts("path"))
+    interpretation = evaluate(load(workload.facts + workload.ours), provenance=provenance, use_prelude=False)
+    return len(interpretation.facts(workload.counted))
 
 
-def clingo_count(n: int) -> int:
+def clingo_count(workload: Workload) -> int:
     import clingo
 
-    program = "".join(f"edge(n{i},n{i + 1}).\n" for i in range(n - 1))
-    program += "path(X,Y) :- edge(X,Y).\npath(X,Z) :- edge(X,Y), path(Y,Z).\n#show path/2.\n"
     control = clingo.Control(["--warn=none"])
-    control.add("base", [], program)
+    control.add("base", [], workload.facts + workload.clingo + f"#show {workload.counted}/{workload.arity}.\n")
     control.ground([("base", [])])
     count = 0
 
@@ -50,8 +137,8 @@ def clingo_count(n: int) -> int:
     return count
 
 
-def timed(fn, *args, repeats: int) -> tuple[float, object]:
-    times, result = [], None
+def timed(fn: Callable[..., int], *args: object, repeats: int) -> tuple[float, int]:
+    times, result = [], 0
     for _ in range(repeats):
         t0 = time.perf_counter()
         result = fn(*args)
@@ -59,10 +146,23 @@ def timed(fn, *args, repeats: int) -> tuple[float, object]:
     return statistics.median(times), result
 
 
+def interleaved(runs: dict[str, Callable[[], int]], repeats: int) -> dict[str, tuple[list[float], int]]:
+    """Each function once per repeat, in turn, so that a change in the machine's
+    load falls on all of them alike; the times of each, and its last result."""
+    out: dict[str, tuple[list[float], int]] = {name: ([], 0) for name in runs}
+    for _ in range(repeats):
+        for name, fn in runs.items():
+            t0 = time.perf_counter()
+            result = fn()
+            out[name][0].append(time.perf_counter() - t0)
+            out[name] = (out[name][0], result)
+    return out
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[200, 1000])
-    parser.add_argument("--repeats", type=int, default=3)
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--only", nargs="*", help="workload names to run (prefixes), default all")
     args = parser.parse_args()
     try:
         import clingo  # noqa: F401
@@ -70,21 +170,36 @@ def main() -> None:
         have_clingo = True
     except ImportError:
         have_clingo = False
-    ours("edge(a, b). " + RULES)  # build the parser outside the timings
-    print(f"{'N':>6} {'answers':>9} {'ours+prov (s)':>14} {'ours no prov (s)':>17} {'clingo (s)':>11} {'ours/clingo':>12}")
-    for n in args.sizes:
-        text = chain_text(n)
-        t_prov, count = timed(ours, text, True, repeats=args.repeats)
-        t_plain, _ = timed(ours, text, False, repeats=args.repeats)
-        expected = n * (n - 1) // 2
-        assert count == expected, (count, expected)
+    workloads = [chain(200), chain(1000), random_tc(), same_generation(), negation(), arithmetic()]
+    if args.only:
+        workloads = [w for w in workloads if any(w.name.startswith(o) for o in args.only)]
+    ours(chain(3))  # build the parser outside the timings
+    print(f"medians of {args.repeats} runs, end to end from text, the engines in turn in each repeat;")
+    print("ratio: the median of the per-repeat ratios ours+prov / clingo")
+    print(f"{'workload':<20} {'answers':>9} {'ours+prov (s)':>14} {'ours no prov (s)':>17} "
+          f"{'clingo (s)':>11} {'ours/clingo':>12}")
+    for workload in workloads:
+        runs: dict[str, Callable[[], int]] = {
+            "prov": lambda w=workload: ours(w, True),
+            "plain": lambda w=workload: ours(w, False),
+        }
         if have_clingo:
-            t_clingo, c = timed(clingo_count, n, repeats=args.repeats)
-            assert c == expected, (c, expected)
-            print(f"{n:>6} {count:>9} {t_prov:>14.3f} {t_plain:>17.3f} {t_clingo:>11.3f} {t_prov / t_clingo:>12.2f}")
+            runs["clingo"] = lambda w=workload: clingo_count(w)
+        found = interleaved(runs, args.repeats)
+        count = found["prov"][1]
+        assert found["plain"][1] == count, (found["plain"][1], count)
+        t_prov, t_plain = statistics.median(found["prov"][0]), statistics.median(found["plain"][0])
+        line = f"{workload.name:<20} {count:>9} {t_prov:>14.3f} {t_plain:>17.3f}"
+        if have_clingo:
+            assert found["clingo"][1] == count, (workload.name, found["clingo"][1], count)
+            ratio = statistics.median(a / b for a, b in zip(found["prov"][0], found["clingo"][0], strict=True))
+            line += f" {statistics.median(found['clingo'][0]):>11.3f} {ratio:>12.2f}"
         else:
-            print(f"{n:>6} {count:>9} {t_prov:>14.3f} {t_plain:>17.3f} {'(no clingo)':>11}")
+            line += f" {'(no clingo)':>11}"
+        print(line, flush=True)
 
+    if args.only:
+        return
     from semiotics import load
     from semiotics.logic.inference import evaluate
     from semiotics.network.mapping import build_mapping

@@ -8,6 +8,7 @@ with the place, the source line, a caret and what was expected, in words.
 from __future__ import annotations
 
 import functools
+import re
 import threading
 from collections.abc import Iterator
 from importlib import resources
@@ -46,6 +47,11 @@ TERMINAL_WORDS: dict[str, str] = {
     "DOT": "'.'",
     "SEMI": "';'",
     "MINUS": "'-'",
+    "PLUS": "'+'",
+    "STAR": "'*'",
+    "SLASH": "'/'",
+    "PERCENT": "'%'",
+    "ANON": "'_'",
     "CMP": "a comparison (= != < <= > >=)",
     "VAR": "a variable (?name)",
     "NAME": "a name",
@@ -64,7 +70,12 @@ _NAME_ROLES = {
 
 # Sets of terminals that read better as one word.
 _GROUPS: tuple[tuple[frozenset[str], str], ...] = (
-    (frozenset({"NOT", "NAME", "STRING", "INT", "FLOAT", "VAR"}), "a literal (atom, 'not' atom or comparison)"),
+    (frozenset({"NOT", "NAME", "STRING", "INT", "FLOAT", "VAR", "ANON", "MINUS", "LPAR"}),
+     "a literal (atom, 'not' atom or comparison)"),
+    (frozenset({"NAME", "STRING", "INT", "FLOAT", "VAR", "ANON", "MINUS", "LPAR"}),
+     "an expression (term, '-' or '(')"),
+    (frozenset({"PLUS", "MINUS", "STAR", "SLASH", "PERCENT"}), "an arithmetic operator (+ - * / %)"),
+    (frozenset({"NAME", "STRING", "INT", "FLOAT", "VAR", "ANON"}), "a term (name, string, number, ?variable or _)"),
     (frozenset({"NAME", "STRING", "INT", "FLOAT", "VAR"}), "a term (name, string, number or ?variable)"),
     (frozenset({"NAME", "STRING", "INT", "FLOAT"}), "a value (name, string or number)"),
     (frozenset({"INT", "FLOAT"}), "a number"),
@@ -135,7 +146,7 @@ def _unescape(token: Token, source: ast.Source) -> str:
             nxt = body[i + 1]
             if nxt not in escapes:
                 pos = ast.Position(
-                    source.file, token.line or 0, (token.column or 0) + i + 1, source
+                    source.file, (token.line or 0) + _BUILDER.line_offset, (token.column or 0) + i + 1, source
                 )
                 raise SignSyntaxError(
                     f"unknown escape '\\{nxt}' in a string",
@@ -158,14 +169,26 @@ class _ToSyntax(Transformer[Token, Any]):
         # Set before each parse (under _LOCK): the parser and this transformer
         # are built once and shared.
         self.source = ast.Source("<string>", "")
+        # Lines of the text before the part lark parses (read by _fact_prefix).
+        self.line_offset = 0
+        # Anonymous variables seen in the clause being built: each '_' is a
+        # variable of its own, numbered from 1 in every clause and query.
+        self.anonymous_seen = 0
 
     def _pos(self, token: Token) -> ast.Position:
-        return ast.Position(self.source.file, token.line or 0, token.column or 0, self.source)
+        return ast.Position(self.source.file, (token.line or 0) + self.line_offset, token.column or 0, self.source)
 
     # ---- terms ----------------------------------------------------------
     def var(self, children: list[Token]) -> ast.Var:
         tok = children[0]
         return ast.Var(str(tok)[1:], self._pos(tok))
+
+    def operand(self, children: list[Token]) -> ast.Const:
+        return self.const(children)
+
+    def anonymous(self, children: list[Token]) -> ast.Var:
+        self.anonymous_seen += 1
+        return ast.Var(f"{ast.ANONYMOUS_PREFIX}{self.anonymous_seen}", self._pos(children[0]))
 
     def const(self, children: list[Token]) -> ast.Const:
         tok = children[0]
@@ -195,7 +218,24 @@ class _ToSyntax(Transformer[Token, Any]):
         left, op, right = children
         return ast.Comparison(str(op), left, right, left.position)
 
+    def arithmetic_sum(self, children: list[Any]) -> ast.Arithmetic:
+        left, op, right = children
+        return ast.Arithmetic(str(op), left, right, left.position)
+
+    arithmetic_product = arithmetic_sum
+
+    def minus(self, children: list[Any]) -> ast.Expr:
+        sign, operand = children
+        if isinstance(operand, ast.Const) and isinstance(operand.value, (int, float)):
+            # '- 3' is the number -3, as '-3' is: one tree for both spellings.
+            return ast.Const(-operand.value, self._pos(sign))
+        return ast.Minus(operand, self._pos(sign))
+
+    def group(self, children: list[Any]) -> ast.Expr:
+        return cast("ast.Expr", children[1])
+
     def clause(self, children: list[Any]) -> ast.Clause:
+        self.anonymous_seen = 0
         head = children[0]
         body = tuple(
             c for c in children[1:] if isinstance(c, (ast.Atom, ast.Negation, ast.Comparison))
@@ -203,6 +243,7 @@ class _ToSyntax(Transformer[Token, Any]):
         return ast.Clause(head, body, head.position)
 
     def query(self, children: list[Any]) -> ast.Query:
+        self.anonymous_seen = 0
         return ast.Query(children[1], self._pos(children[0]))
 
     def include(self, children: list[Any]) -> ast.Include:
@@ -381,8 +422,8 @@ def _state_expects(err: UnexpectedCharacters) -> set[str]:
     return {name for name in table if name.lstrip("_").isupper() or name == "$END"}
 
 
-def _syntax_error(err: UnexpectedInput, source: ast.Source) -> SignSyntaxError:
-    line = getattr(err, "line", 0) or 0
+def _syntax_error(err: UnexpectedInput, source: ast.Source, line_offset: int = 0) -> SignSyntaxError:
+    line = (getattr(err, "line", 0) or 0) + line_offset
     column = getattr(err, "column", 0) or 0
     if isinstance(err, UnexpectedToken):
         tok = err.token
@@ -395,7 +436,7 @@ def _syntax_error(err: UnexpectedInput, source: ast.Source) -> SignSyntaxError:
         )
     if isinstance(err, UnexpectedCharacters):
         pos = ast.Position(source.file, line, column, source)
-        at = err.pos_in_stream or 0
+        at = (err.pos_in_stream or 0) + _offset_of_line(source.text, line_offset)
         char = source.text[at] if at < len(source.text) else ""
         if char == '"':
             return SignSyntaxError("unterminated string", pos, 'close it with \'"\' on the same line')
@@ -444,15 +485,119 @@ def parse(text: str, file: str = "<string>") -> ast.Program:
     expected a name
     """
     source = ast.Source(file, text)
+    facts, cut, lines_before = _fact_prefix(text, source)
+    if cut == len(text):
+        return ast.Program(file, tuple(facts))
     parser = _parser()
     try:
         with _LOCK:
             _BUILDER.source = source
-            statements = cast("tuple[ast.Statement, ...]", parser.parse(text))
+            _BUILDER.anonymous_seen = 0
+            _BUILDER.line_offset = lines_before
+            statements = cast("tuple[ast.Statement, ...]", parser.parse(text[cut:]))
     except UnexpectedInput as err:
-        raise _syntax_error(err, source) from None
+        raise _syntax_error(err, source, lines_before) from None
     except VisitError as err:
         if isinstance(err.orig_exc, SemioticsError):
             raise err.orig_exc from None
         raise
-    return ast.Program(file, statements)
+    return ast.Program(file, (*facts, *statements))
+
+
+# ---- ground facts without lark ------------------------------------------------
+# Files of data are mostly ground facts, one after another; lark spends ~100 us
+# on each. The facts at the top of a text (before any other statement) are read
+# here with regular expressions that accept exactly what the grammar does for
+# them (the terminals are sign.lark's); anything else, or anything unusual (a
+# comment inside a fact, an escape in a string), ends the prefix and lark reads
+# the rest, from the start of a line, with the line numbers offset.
+
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
+_ARG_NAME = r"(?:[A-Za-z][A-Za-z0-9_]*|_[A-Za-z0-9_]+)"  # a lone '_' is the anonymous variable
+_FLOAT = r"[+-]?(?:[0-9]+\.[0-9]+(?:[eE][+-]?[0-9]+)?|[0-9]+[eE][+-]?[0-9]+)"
+_INT = r"[+-]?[0-9]+"
+_PLAIN_STRING = r'"[^"\\\n]*"'
+_TERM = rf"(?:{_FLOAT}|{_INT}|{_ARG_NAME}|{_PLAIN_STRING})"
+_WS = r"[ \t\f\r\n]*"
+_SKIP = re.compile(r"(?:[ \t\f\r\n]+|#[^\n]*)*")
+_FACT = re.compile(
+    rf"({_NAME}){_WS}(?:\({_WS}((?:{_TERM}(?:{_WS},{_WS}{_TERM})*)?){_WS}\))?{_WS}\."
+)
+_TERMS = re.compile(rf"(?P<float>{_FLOAT})|(?P<int>{_INT})|(?P<name>{_ARG_NAME})|(?P<string>{_PLAIN_STRING})")
+# Words that begin another statement where a fact's predicate would stand.
+_STATEMENT_KEYWORDS = frozenset({"sign", "query", "include", "world", "learner", "experiment"})
+
+
+def _offset_of_line(text: str, lines: int) -> int:
+    """The offset where the line after the first ``lines`` lines starts."""
+    at = 0
+    for _ in range(lines):
+        at = text.index("\n", at) + 1
+    return at
+
+
+_new = object.__new__
+_set = object.__setattr__
+
+
+def _make(cls: type[Any], fields: dict[str, Any]) -> Any:
+    """An instance of a frozen dataclass from all its fields, without the
+    per-field ``object.__setattr__`` calls of its ``__init__`` (thousands of
+    facts make it worth it; the test checks the trees are equal to lark's)."""
+    obj = _new(cls)
+    _set(obj, "__dict__", fields)
+    return obj
+
+
+def _fact_prefix(text: str, source: ast.Source) -> tuple[list[ast.Statement], int, int]:
+    """The ground facts at the top of ``text``; the offset where the rest
+    starts (a line start, or the end); how many lines come before it."""
+    file = source.file
+    Position, Const, Atom, Clause = ast.Position, ast.Const, ast.Atom, ast.Clause
+    found: list[tuple[int, int, ast.Clause]] = []  # (start, end, fact)
+    line, line_start, seen = 1, 0, 0
+
+    def position(at: int) -> ast.Position:
+        nonlocal line, line_start, seen
+        newlines = text.count("\n", seen, at)
+        if newlines:
+            line += newlines
+            line_start = text.rindex("\n", seen, at) + 1
+        seen = at
+        return _make(Position, {"file": file, "line": line, "column": at - line_start + 1, "source": source})
+
+    at = 0
+    while True:
+        at = _SKIP.match(text, at).end()  # type: ignore[union-attr]
+        if at == len(text):
+            return [f for _, _, f in found], at, 0
+        match = _FACT.match(text, at)
+        if match is None or match.group(1) in _STATEMENT_KEYWORDS:
+            break
+        head_at = position(at)
+        args: list[ast.Term] = []
+        if match.group(2):
+            base = match.start(2)
+            for term in _TERMS.finditer(match.group(2)):
+                kind, value = term.lastgroup, term.group()
+                where = position(base + term.start())
+                constant: ast.Value
+                if kind == "float":
+                    constant = float(value)
+                elif kind == "int":
+                    constant = int(value)
+                elif kind == "string":
+                    constant = ast.Text(value[1:-1])
+                else:
+                    constant = value
+                args.append(_make(Const, {"value": constant, "position": where}))
+        head = _make(Atom, {"predicate": match.group(1), "args": tuple(args), "position": head_at})
+        found.append((at, match.end(), _make(Clause, {"head": head, "body": (), "position": head_at})))
+        at = match.end()
+    # The rest starts at the start of the line where reading stopped; a fact
+    # that reaches past that point is left to lark.
+    cut = text.rfind("\n", 0, at) + 1
+    while found and found[-1][1] > cut:
+        start = found.pop()[0]
+        cut = min(cut, text.rfind("\n", 0, start) + 1)
+    return [f for _, _, f in found], cut, text.count("\n", 0, cut)

@@ -21,6 +21,10 @@ __all__ = [
     "Atom",
     "Negation",
     "Comparison",
+    "Arithmetic",
+    "Minus",
+    "Expr",
+    "expression_variables",
     "Literal",
     "Clause",
     "Query",
@@ -89,15 +93,33 @@ def format_value(value: Value) -> str:
     return str(value)
 
 
+#: How an anonymous variable ``_`` is named: each occurrence in a clause gets
+#: its own name, which no ``?name`` can spell.
+ANONYMOUS_PREFIX = "_#"
+
+
 @dataclass(frozen=True)
 class Var:
-    """A variable, written ``?name``; ``name`` excludes the question mark."""
+    """A variable, written ``?name``; ``name`` excludes the question mark.
+
+    An anonymous variable ``_`` is a variable of its own at each occurrence:
+    the parser names the k-th one of a clause ``_#k``.
+
+    Examples
+    --------
+    >>> str(Var("x")), str(Var("_#1")), Var("_#1").is_anonymous
+    ('?x', '_', True)
+    """
 
     name: str
     position: Position | None = field(default=None, compare=False, repr=False)
 
+    @property
+    def is_anonymous(self) -> bool:
+        return self.name.startswith(ANONYMOUS_PREFIX)
+
     def __str__(self) -> str:
-        return f"?{self.name}"
+        return "_" if self.is_anonymous else f"?{self.name}"
 
 
 @dataclass(frozen=True)
@@ -129,6 +151,10 @@ class Atom:
     def variables(self) -> list[str]:
         return [a.name for a in self.args if isinstance(a, Var)]
 
+    def named_variables(self) -> list[str]:
+        """The variables but the anonymous ones (``_``)."""
+        return [a.name for a in self.args if isinstance(a, Var) and not a.is_anonymous]
+
     def __str__(self) -> str:
         if not self.args:
             return self.predicate
@@ -146,14 +172,76 @@ class Negation:
         return f"not {self.atom}"
 
 
+_PRECEDENCE = {"+": 1, "-": 1, "*": 2, "/": 2, "%": 2}
+
+
 @dataclass(frozen=True)
-class Comparison:
-    """``left OP right`` with OP one of ``= != < <= > >=``."""
+class Arithmetic:
+    """``left OP right`` with OP one of ``+ - * / %`` (integer ``/`` floors).
+
+    Examples
+    --------
+    >>> e = Arithmetic("*", Arithmetic("+", Var("x"), Const(1)), Var("y"))
+    >>> str(e), expression_variables(e)
+    ('(?x + 1) * ?y', ['x', 'y'])
+    """
 
     op: str
-    left: Term
-    right: Term
+    left: Expr
+    right: Expr
     position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        rank = _PRECEDENCE[self.op]
+        left = _show(self.left, rank, strict=False)
+        right = _show(self.right, rank, strict=True)
+        return f"{left} {self.op} {right}"
+
+
+@dataclass(frozen=True)
+class Minus:
+    """Unary minus, ``-expr`` (a minus before a number is part of the number)."""
+
+    operand: Expr
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def __str__(self) -> str:
+        return "-" + _show(self.operand, 3, strict=False)
+
+
+#: An arithmetic expression: a term, or operations over terms.
+Expr = Var | Const | Arithmetic | Minus
+
+
+def _show(expr: Expr, rank: int, strict: bool) -> str:
+    own = _PRECEDENCE[expr.op] if isinstance(expr, Arithmetic) else 4
+    text = str(expr)
+    return f"({text})" if own < rank or (strict and own == rank) else text
+
+
+def expression_variables(expr: Expr) -> list[str]:
+    """The variables of an expression, left to right (repeats kept)."""
+    if isinstance(expr, Var):
+        return [expr.name]
+    if isinstance(expr, Arithmetic):
+        return expression_variables(expr.left) + expression_variables(expr.right)
+    if isinstance(expr, Minus):
+        return expression_variables(expr.operand)
+    return []
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """``left OP right`` with OP one of ``= != < <= > >=``; each side an
+    expression. ``?z = EXPR`` binds ``?z`` when EXPR's variables are bound."""
+
+    op: str
+    left: Expr
+    right: Expr
+    position: Position | None = field(default=None, compare=False, repr=False)
+
+    def variables(self) -> list[str]:
+        return expression_variables(self.left) + expression_variables(self.right)
 
     def __str__(self) -> str:
         return f"{self.left} {self.op} {self.right}"

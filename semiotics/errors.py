@@ -43,17 +43,46 @@ class SemioticsError(Exception):
         Where, when the error points into a source file.
     hint
         An extra line, such as what was expected or the closest valid name.
+    code
+        A stable, machine-readable name of the kind of error (such as
+        ``unsafe-negation``); each class has a default (``syntax-error``,
+        ``logic-error``, ...). The README lists the codes.
+
+    Examples
+    --------
+    >>> LogicError("no", code="cyclic-negation").code, LogicError("no").code
+    ('cyclic-negation', 'logic-error')
     """
 
     kind = "error"
+    #: The code of an error of this class when none is given.
+    default_code = "error"
 
     def __init__(
-        self, message: str, position: Position | None = None, hint: str | None = None
+        self,
+        message: str,
+        position: Position | None = None,
+        hint: str | None = None,
+        *,
+        code: str | None = None,
     ) -> None:
         super().__init__(message)
         self.message = message
         self.position = position
         self.hint = hint
+        self.code = code or self.default_code
+
+    def as_dict(self) -> dict[str, str | int | None]:
+        """The error as plain data (for JSON output): code, message, place, hint."""
+        pos = self.position
+        return {
+            "code": self.code,
+            "message": self.message,
+            "file": pos.file if pos else None,
+            "line": pos.line if pos else None,
+            "column": pos.column if pos else None,
+            "hint": self.hint,
+        }
 
     def __str__(self) -> str:
         return self.render()
@@ -86,17 +115,24 @@ class SignSyntaxError(SemioticsError):
     """Raised when a ``.sign`` text is not in the language: a character no token
     starts with, or a token where the grammar expects another."""
 
+    default_code = "syntax-error"
+
 
 class SignReferenceError(SemioticsError):
     """Raised when a name refers to nothing (an unknown sign, world, learner,
     agent, predicate or include file), or when a name is defined twice, or when
     includes form a cycle."""
 
+    default_code = "reference-error"
+
 
 class LogicError(SemioticsError):
     """Raised for rules the inference engine cannot evaluate soundly: unsafe
     variables, negation through recursion, a predicate used with two arities,
-    or a mapping between agents that the rules do not support."""
+    or a mapping between agents that the rules do not support, or rules that
+    derive more facts than the fact budget allows."""
+
+    default_code = "logic-error"
 
 
 class ConfigurationError(SemioticsError):
@@ -109,6 +145,8 @@ class DataError(SemioticsError):
     """Raised for saved data that does not fit: a table of the wrong shape, for
     other sensors, holding objects, or a damaged file."""
 
+    default_code = "data-error"
+
 
 class ErrorGroup(SemioticsError):
     """Several errors found in one pass (``semiotics check`` reports them all).
@@ -119,6 +157,8 @@ class ErrorGroup(SemioticsError):
     >>> len(group.errors)
     2
     """
+
+    default_code = "several-errors"
 
     def __init__(self, errors: Iterable[SemioticsError]) -> None:
         self.errors = sorted(errors, key=lambda e: e.sort_key())

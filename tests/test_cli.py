@@ -112,3 +112,22 @@ def test_check_reports_unsafe_rules_and_warns_about_undefined_predicates(capsys,
     assert code == 0 and out.startswith(f"{typo}: ok")
     assert err.splitlines()[0] == f"{typo}:2:17: warning: predicate 'egde' is used in a rule but nothing defines it"
     assert err.splitlines()[-1] == "did you mean 'edge'?"
+
+
+def test_query_json_reports_errors_with_their_codes(capsys, tmp_path):
+    bad = tmp_path / "bad.sign"
+    bad.write_text("q(a).\np(?x) :- q(?x), not r(?y), not s(?y).\nwin(?x) :- q(?x), not win(?x).\n")
+    code, out, err = run(capsys, "query", str(bad), "p(?x)", "--json")
+    assert code == 1
+    import json
+
+    entries = json.loads(out)["errors"]
+    assert [(e["code"], e["line"]) for e in entries] == [("unsafe-negation", 2)]
+    assert "bad.sign:2:34: error: unsafe rule" in err
+    good = tmp_path / "good.sign"
+    good.write_text("n(1). n(2). d(?x, ?y) :- n(?x), ?y = ?x * 10 / (?x - 1).\n")
+    code, out, err = run(capsys, "query", str(good), "d(_, ?y)", "--json")
+    assert code == 0 and json.loads(out) == [{"query": "d(_, ?y)", "answers": [{"y": 20}]}]
+    assert "good.sign:1:33: warning: division by zero in ?y = ?x * 10 / (?x - 1)" in err
+    code, out, _ = run(capsys, "query", str(good), "egde(?x)", "--json")
+    assert code == 1 and json.loads(out)["errors"][0]["code"] == "unknown-predicate"

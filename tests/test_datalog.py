@@ -1,14 +1,15 @@
 """semiotics.logic.datalog: semantics against a brute-force evaluator, and the checks."""
 
 import itertools
+import math
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from semiotics import LogicError, SignReferenceError, load
+from semiotics import LogicError, SemioticsError, SignReferenceError, load
 from semiotics.grammar import parse
-from semiotics.grammar.syntax import Atom, Comparison, Const, Negation, Var
+from semiotics.grammar.syntax import Arithmetic, Atom, Comparison, Const, Minus, Negation, Var
 from semiotics.logic.datalog import compare
 from semiotics.logic.inference import evaluate
 
@@ -30,6 +31,93 @@ def _match(atom, fact, binding):
 
 def _value(term, binding):
     return term.value if isinstance(term, Const) else binding[term.name]
+
+
+class _False(Exception):
+    """An expression with no value (a division by zero, a non-number operand)."""
+
+
+def _number(value):
+    if type(value) not in (int, float):
+        raise _False
+    return value
+
+
+def _eval(expr, binding):
+    """The value of an expression, by the language's rules, written out plainly."""
+    if isinstance(expr, Const):
+        return expr.value
+    if isinstance(expr, Var):
+        return binding[expr.name]
+    if isinstance(expr, Minus):
+        return -_number(_eval(expr.operand, binding))
+    a, b = _number(_eval(expr.left, binding)), _number(_eval(expr.right, binding))
+    if expr.op in "/%" and b == 0:
+        raise _False
+    if expr.op == "+":
+        return a + b
+    if expr.op == "-":
+        return a - b
+    if expr.op == "*":
+        return a * b
+    if expr.op == "%":
+        return a % b
+    return math.floor(a / b) if type(a) is int and type(b) is int and abs(a) < 2**50 else a / b
+
+
+def _names(expr):
+    if isinstance(expr, Var):
+        return {expr.name}
+    if isinstance(expr, Arithmetic):
+        return _names(expr.left) | _names(expr.right)
+    if isinstance(expr, Minus):
+        return _names(expr.operand)
+    return set()
+
+
+def _others_hold(others, binding, db):
+    """Try the non-atom literals in any order that works: a comparison once its
+    variables are bound (an '=' with one side a lone unbound variable binds it),
+    a negation once the variables it shares with the rule are bound; variables
+    of a negation that nothing else binds range over every value."""
+    todo = list(others)
+    while todo:
+        for lit in todo:
+            if isinstance(lit, Negation):
+                free = {t.name for t in lit.atom.args if isinstance(t, Var)} - set(binding)
+                shared = {n for other in todo if other is not lit for n in _literal_names(other)}
+                if free & shared:
+                    continue
+                if any(_match(lit.atom, fact, binding) is not None for fact in db.get(lit.atom.predicate, set())):
+                    return None
+                break
+            names = _names(lit.left) | _names(lit.right)
+            unbound = names - set(binding)
+            try:
+                if not unbound:
+                    if not compare(lit.op, _eval(lit.left, binding), _eval(lit.right, binding)):
+                        return None
+                    break
+                if lit.op == "=":
+                    for this, other in ((lit.left, lit.right), (lit.right, lit.left)):
+                        if isinstance(this, Var) and this.name in unbound and not (_names(other) - set(binding)):
+                            binding = {**binding, this.name: _eval(other, binding)}
+                            break
+                    else:
+                        continue
+                    break
+            except _False:
+                return None
+        else:
+            raise AssertionError(f"no literal of {todo} can be evaluated with {binding}")
+        todo.remove(lit)
+    return binding
+
+
+def _literal_names(lit):
+    if isinstance(lit, Negation):
+        return {t.name for t in lit.atom.args if isinstance(t, Var)}
+    return _names(lit.left) | _names(lit.right)
 
 
 def naive(facts, strata):
@@ -54,16 +142,8 @@ def naive(facts, strata):
                             break
                     if binding is None:
                         continue
-                    ok = True
-                    for lit in others:
-                        if isinstance(lit, Negation):
-                            args = tuple(_value(t, binding) for t in lit.atom.args)
-                            ok = args not in db.get(lit.atom.predicate, set())
-                        else:
-                            ok = compare(lit.op, _value(lit.left, binding), _value(lit.right, binding))
-                        if not ok:
-                            break
-                    if not ok:
+                    binding = _others_hold(others, binding, db)
+                    if binding is None:
                         continue
                     head = tuple(_value(t, binding) for t in rule.head.args)
                     bucket = db.setdefault(rule.head.predicate, set())
@@ -77,13 +157,13 @@ def rules_of(text):
     return [s for s in parse(text).statements if s.body]
 
 
-def run_both(facts, strata_texts):
+def run_both(facts, strata_texts, **options):
     strata = [rules_of(t) for t in strata_texts]
     expected = naive(facts, strata)
     clauses = tuple(r for stratum in strata for r in stratum)
     from semiotics.model.specs import Fact
 
-    result = evaluate(None, clauses=clauses, facts=tuple(Fact(p, a) for p, a in facts), use_prelude=False)
+    result = evaluate(None, clauses=clauses, facts=tuple(Fact(p, a) for p, a in facts), use_prelude=False, **options)
     return expected, result
 
 
@@ -168,12 +248,16 @@ def test_negation_through_a_longer_cycle_is_rejected():
 
 @pytest.mark.parametrize("text, message", [
     ("p(?x) :- q(?y).", "f.sign:1:3: error: unsafe rule: head variable '?x' is not bound"),
-    ("p(?x) :- q(?x), not r(?y).", "f.sign:1:23: error: unsafe rule: variable '?y' is used only under 'not'"),
+    ("p(?x) :- q(?x), not r(?y), not s(?y).",
+     "f.sign:1:34: error: unsafe rule: variable '?y' is shared by two negated atoms (not r(?y) and not s(?y))"),
+    ("p(?x) :- q(?x), ?y = ?z + 1.", "f.sign:1:17: error: unsafe rule: variable '?y' is used only in a comparison"),
+    ("p(?y) :- q(?x), ?x = ?y * 2.", "f.sign:1:3: error: unsafe rule: head variable '?y' is not bound"),
+    ("p(_) :- q(?x).", "f.sign:1:3: error: unsafe rule: head variable '_' is not bound"),
     ("p(?x) :- q(?x), ?y > 1.", "f.sign:1:17: error: unsafe rule: variable '?y' is used only in a comparison"),
     ("q(a, b).\np(?x) :- q(?x).", "f.sign:2:10: error: predicate 'q' is used with 1 argument here and 2 at f.sign:1:1"),
 ])
 def test_unsafe_or_inconsistent_rules_give_positioned_errors(text, message):
-    with pytest.raises(LogicError) as info:
+    with pytest.raises(SemioticsError) as info:
         evaluate(load(text, name="f.sign"))
     assert info.value.render().splitlines()[0].startswith(message)
 
@@ -212,3 +296,190 @@ def test_propositional_atoms_in_heads_and_under_not():
     assert result.facts("quiet") == set()
     assert result.query("lonely(?x)") == [{"x": "a"}]
     assert result.query("loud") == [{}]
+
+
+# ---- arithmetic, '_' and variables local to a negation ---------------------------
+
+OPS = st.sampled_from(["+", "-", "*", "/", "%"])
+CMPS = st.sampled_from(["=", "!=", "<", "<=", ">", ">="])
+SMALL = st.integers(-3, 3)
+
+
+@st.composite
+def arithmetic_programs(draw):
+    """Two strata of rules over edge/2 and node/1: arithmetic in assignments and
+    comparisons (recursion through arithmetic bounded by a comparison), '_',
+    and negated atoms with variables of their own."""
+    op1, op2 = draw(OPS), draw(OPS)
+    k1, k2, bound = draw(SMALL), draw(SMALL), draw(st.integers(2, 9))
+    cmp1, cmp2, op3, k3 = draw(CMPS), draw(CMPS), draw(OPS), draw(SMALL)
+    first = (
+        f"step(?x, ?y, ?z) :- edge(?x, ?y), ?z = ?y {op1} {k1}, ?z {cmp1} -(?x {op2} {k2}). "
+        f"dist(?x, 0) :- node(?x), ?x = 0. "
+        f"dist(?y, ?n) :- dist(?x, ?m), edge(?x, ?y), ?n = ?m + 1, ?n <= {bound}. "
+        f"reach(?y) :- edge(_, ?y). "
+        f"far(?x, ?d) :- dist(?x, ?d), ?d * 2 > {bound} - ?x % 3. "
+        f"mod(?x, ?w) :- edge(?x, ?y), ?w = ?y {op1} {k1}, ?w {op3} {k3} {cmp2} 1, ?w != {k2}."
+    )
+    second = "".join(f"lonely{k}(?x) :- node(?x), {neg}.  " for k, neg in enumerate(NEGATIONS))
+    second += "gap(?x, ?y) :- node(?x), node(?y), ?y = ?x + 2, not reach(?y)."
+    return [first, second]
+
+
+NEGATIONS = ["not edge(?x, _)", "not edge(?x, ?w)", "not edge(_, ?x)", "not edge(?x, ?x)",
+             "not step(?x, ?w, ?w)", "not step(_, ?x, _)", "not step(?x, _, _), ?x > 1",
+             "not tri(?x, ?w, ?w)", "not tri(?w, ?x, ?w)", "not tri(_, _, _)"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(edges, st.lists(st.tuples(*[st.integers(0, 3)] * 3), max_size=10), arithmetic_programs())
+def test_random_programs_with_arithmetic_anonymous_and_local_variables_match_brute_force(graph, triples, strata):
+    facts = [("edge", e) for e in graph] + [("node", (i,)) for i in range(8)] + [("tri", t) for t in triples]
+    expected, result = run_both(facts, strata)
+    lonely = [f"lonely{k}" for k in range(len(NEGATIONS))]
+    for predicate in ("step", "dist", "reach", "far", "mod", "gap", *lonely):
+        assert result.facts(predicate) == expected.get(predicate, set()), predicate
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.integers(-5, 5), st.integers(-5, 5)), max_size=12), OPS, CMPS, SMALL)
+def test_comparisons_between_expressions_match_brute_force(pairs, op, cmp, k):
+    facts = [("v", p) for p in pairs] + [("f", (0.5,)), ("w", ("a", 1))]
+    rules = (f"r(?x, ?y) :- v(?x, ?y), ?x {op} ?y {cmp} ?y {op} {k}.  "
+             f"q(?z) :- v(?x, ?y), ?z = (?x - ?y) {op} (?y + {k}).  "
+             f"g(?z) :- f(?h), v(?x, _), ?z = ?x {op} ?h.  "
+             f"s(?z) :- w(?n, ?m), ?z = ?n {op} ?m.")
+    expected, result = run_both(facts, [rules])
+    for predicate in ("r", "q", "g", "s"):
+        assert result.facts(predicate) == expected.get(predicate, set()), predicate
+
+
+def test_integer_division_floors_and_remainders_follow_the_divisor():
+    result = evaluate(load("n(7). n(-7). d(?x, ?q, ?r) :- n(?x), ?q = ?x / 2, ?r = ?x % 2. "
+                           "f(?q) :- n(?x), ?q = ?x / 2.0."), use_prelude=False)
+    assert result.facts("d") == {(7, 3, 1), (-7, -4, 1)}
+    assert result.facts("f") == {(3.5,), (-3.5,)}
+
+
+def test_division_by_zero_makes_the_literal_false_and_warns_once_per_literal():
+    result = evaluate(load("n(0). n(1). n(2). inv(?x, ?y) :- n(?x), ?y = 6 / ?x. "
+                           "small(?x) :- n(?x), 1 % ?x = 1.", name="z.sign"), use_prelude=False)
+    assert result.facts("inv") == {(1, 6), (2, 3)}
+    assert result.facts("small") == {(2,)}
+    assert sorted((w.code, w.position.column) for w in result.warnings) == [
+        ("division-by-zero", 41), ("division-by-zero", 74)]
+    assert "division by zero in ?y = 6 / ?x" in result.warnings[0].message
+
+
+def test_arithmetic_on_names_or_strings_is_false_not_concatenation():
+    result = evaluate(load('w(a). w("s"). w(2). d(?y) :- w(?x), ?y = ?x * 2. e(?y) :- w(?x), ?y = ?x + ?x.'),
+                      use_prelude=False)
+    assert result.facts("d") == {(4,)} and result.facts("e") == {(4,)}
+
+
+def test_anonymous_variables_are_fresh_at_each_occurrence():
+    result = evaluate(load("e(1, 2). e(3, 3). p(?x) :- e(?x, _). both :- e(_, _). same(?x) :- e(?x, ?x)."),
+                      use_prelude=False)
+    assert result.facts("p") == {(1,), (3,)} and result.facts("both") == {()}
+    assert result.query("e(_, ?y)") == [{"y": 2}, {"y": 3}]
+    assert result.query("e(_, _)") == [{}]
+
+
+def test_negation_with_local_variables_means_there_is_none():
+    text = "n(1). n(2). n(3). e(1, 2). e(2, 2). "
+    for rule in ("sink(?x) :- n(?x), not e(?x, _).", "sink(?x) :- n(?x), not e(?x, ?y).",
+                 "sink(?x) :- n(?x), not e(?x, ?y), ?x > 0."):
+        assert evaluate(load(text + rule), use_prelude=False).facts("sink") == {(3,)}, rule
+    loops = evaluate(load(text + "noloop(?x) :- n(?x), not e(?y, ?y), ?x = 1. none :- not e(_, _)."),
+                     use_prelude=False)
+    assert loops.facts("noloop") == set() and loops.facts("none") == set()
+
+
+def test_recursion_through_arithmetic_stops_at_the_fact_budget():
+    with pytest.raises(LogicError) as info:
+        evaluate(load("nat(0).\nnat(?y) :- nat(?x), ?y = ?x + 1.", name="n.sign"), use_prelude=False,
+                 max_facts=500)
+    err = info.value
+    assert err.code == "fact-budget"
+    assert err.render().splitlines()[0] == (
+        "n.sign:2:1: error: fact budget exceeded: 501 facts (more than max_facts=500) "
+        "while evaluating the rule nat(?y) :- nat(?x), ?y = ?x + 1.")
+    bounded = evaluate(load("nat(0). nat(?y) :- nat(?x), ?y = ?x + 1, ?y < 500."), use_prelude=False, max_facts=500)
+    assert len(bounded.facts("nat")) == 500
+
+
+def test_the_fact_budget_also_stops_one_large_round():
+    text = "n(0). n(1). n(2). n(3). n(4). n(5). n(6). n(7). n(8). n(9). t(?a, ?b, ?c) :- n(?a), n(?b), n(?c)."
+    with pytest.raises(LogicError, match="fact budget exceeded") as info:
+        evaluate(load(text), use_prelude=False, max_facts=300)
+    assert info.value.code == "fact-budget"
+    with pytest.raises(SemioticsError, match="max_facts must be a positive integer"):
+        evaluate(load(text), use_prelude=False, max_facts=0)
+
+
+@pytest.mark.parametrize("text, code", [
+    ("p(?x) :- q(?y).", "unbound-head-variable"),
+    ("p(?x) :- q(?x), not r(?y), not s(?y).", "unsafe-negation"),
+    ("p(?x) :- q(?x), ?y > 1.", "unsafe-comparison"),
+    ("q(a, b).\np(?x) :- q(?x).", "arity-mismatch"),
+    ("p(a). win(?x) :- p(?x), not win(?x).", "cyclic-negation"),
+    ("p(?x).", "fact-with-variables"),
+])
+def test_logic_errors_carry_a_stable_code(text, code):
+    with pytest.raises(SemioticsError) as info:
+        evaluate(load(text))
+    assert info.value.code == code
+
+
+def test_unknown_predicates_and_bad_query_arities_have_codes():
+    result = evaluate(load("edge(a, b)."))
+    with pytest.raises(SignReferenceError) as info:
+        result.query("egde(?x, ?y)")
+    assert info.value.code == "unknown-predicate"
+    with pytest.raises(LogicError) as arity:
+        result.query("edge(?x)")
+    assert arity.value.code == "arity-mismatch"
+
+
+def test_explain_shows_the_arithmetic_step():
+    result = evaluate(load("n(4). m(?y) :- n(?x), ?y = (?x + 2) * 3, ?y > ?x."), use_prelude=False)
+    text = result.explain("m(18)").render()
+    assert "?y = (4 + 2) * 3 = 18  computed" in text
+    assert "18 > 4  holds" in text
+
+
+def test_the_readme_program_in_the_style_of_souffle_and_nemo():
+    text = """
+    Node(0). Node(1). Node(2). Node(3). Edge(0, 1). Edge(1, 2). dist(0, 0).
+    node(?x) :- Node(?x). edge(?x, ?y) :- Edge(?x, ?y).
+    reach(?y) :- edge(_, ?y).
+    sink(?x) :- node(?x), not edge(?x, _).
+    lonely(?x) :- node(?x), not edge(?x, ?y).
+    dist(?y, ?n) :- dist(?x, ?m), edge(?x, ?y), ?n = ?m + 1, ?n <= 10.
+    far(?x) :- dist(?x, ?d), ?d * 2 > 10 - ?x % 3.
+    """
+    result = evaluate(load(text), use_prelude=False)
+    assert result.facts("reach") == {(1,), (2,)}
+    assert result.facts("sink") == result.facts("lonely") == {(2,), (3,)}
+    assert result.facts("dist") == {(0, 0), (1, 1), (2, 2)}
+    assert result.facts("far") == set()
+    assert len(evaluate(load(text.replace("10 - ?x % 3", "1 - ?x % 3")), use_prelude=False).facts("far")) == 2
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.one_of(st.integers(-3, 3), st.sampled_from([0.5, -1.0, 2.0])), max_size=8),
+       st.lists(st.one_of(st.integers(-3, 3), st.sampled_from([1.5, 3.0, -0.5, "a", "b"])), max_size=8),
+       st.booleans())
+def test_orderings_answered_from_sorted_columns_match_brute_force(left, right, derived):
+    """?x < ?y with ?x bound and ?y bound by the next atom: a range of a sorted
+    column when the relation is complete and all numbers, a filter otherwise."""
+    facts = [("a", (v,)) for v in left] + [("b0", (v,)) for v in right]
+    rules = ["b(?y) :- b0(?y)." if derived else "", ""]
+    source = "b" if derived else "b0"
+    rules[1] = " ".join(
+        f"r{k}(?x, ?y) :- a(?x), {source}(?y), {cond}." for k, cond in enumerate(
+            ["?x < ?y", "?x <= ?y", "?x > ?y", "?x >= ?y", "?y < ?x", "?y >= ?x", "?y > 1", "?y <= 0.5",
+             "-1 < ?y", "?x < ?y, ?y < 2"]))
+    expected, result = run_both(facts, [r for r in rules if r])
+    for k in range(10):
+        assert result.facts(f"r{k}") == expected.get(f"r{k}", set()), k

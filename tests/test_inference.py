@@ -132,3 +132,16 @@ def test_paper_correspondence_proof_cites_the_prelude_and_the_file(paper_model):
     rule_line = next(i for i, line in enumerate(prelude, 1) if line.startswith("corresponds(?ta, ?x, ?sa, ?x)"))
     assert lines[0].endswith(f"[prelude.sign:{rule_line}:1]")
     assert lines[1].strip().startswith("percept(typeB, S2)  fact  [") and lines[1].endswith("paper.sign:29:26]")
+
+
+def test_prelude_symmetry_images_cover_sensors_at_any_distance():
+    text = ('sign agent { name "@" }  sign empty { name "0" }\n'
+            "sign C { percept cell(0, 0) }  sign U { percept cell(0, -5) }  sign R { percept cell(5, 0) }\n"
+            "sign D { percept cell(0, 5) }  sign L { percept cell(-5, 0) }  sign K { percept cell(4, -7) }\n"
+            "sign far { percept C, U, R, D, L }\n")
+    result = evaluate(load(text))
+    images = {(g, s): t for g, s, t in result.facts("sensor_image")}
+    assert images[("rot90", "U")] == "R" and images[("rot180", "R")] == "L"
+    assert images[("flip_x", "R")] == "L" and images[("transpose", "U")] == "L"
+    assert result.holds("image", ("rot90", 4, -7, 7, 4)) and result.holds("image", ("antitranspose", 4, -7, 7, -4))
+    assert sorted(v for (v,) in result.facts("offset")) == [-7, -5, -4, -1, 0, 1, 4, 5, 7]

@@ -1,6 +1,8 @@
 """semiotics.grammar.parser: the language's syntax, positions and syntax errors."""
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from semiotics.errors import SignSyntaxError
 from semiotics.grammar import parse
@@ -88,7 +90,7 @@ SYNTAX_CASES = [
     ('sign a { name "a\\q" }', "f.sign:1:17: error: unknown escape '\\q' in a string", None),
     ("query p(x", "f.sign:1:10: error: unexpected end of file", "expected ')' or ','"),
     ("p(x) :- q(x), ?x >.", "f.sign:1:19: error: unexpected '.'",
-     "expected a term (name, string, number or ?variable)"),
+     "expected an expression (term, '-' or '(')"),
     ("p(x) :- .", "f.sign:1:9: error: unexpected '.'",
      "expected a literal (atom, 'not' atom or comparison)"),
     ("sign a {\n percept S1 S2 }", "f.sign:2:13: error: unexpected name 'S2'",
@@ -122,3 +124,49 @@ def test_caret_sits_under_the_offending_column():
     lines = info.value.render().splitlines()
     assert lines[1] == "    q(b) r(c)."
     assert lines[2].index("^") == lines[1].index("r")
+
+
+# ---- the fast reading of leading ground facts agrees with lark -------------------
+
+def _places(program):
+    """Every clause, atom and constant with its value and place."""
+    out = []
+    for statement in program.statements:
+        if isinstance(statement, ast.Clause):
+            for atom in (statement.head, *[b for b in statement.body if isinstance(b, ast.Atom)]):
+                out.append((atom.predicate, atom.position.line, atom.position.column))
+                out.extend((repr(a), a.position.line, a.position.column) for a in atom.args)
+        out.append((repr(statement), statement.position.line if statement.position else None))
+    return out
+
+
+_FACT_TEXTS = st.lists(st.sampled_from([
+    "p(a, 1, -2, +3).", "q(1.5, 2e3, -1.0e-2).", 'r("a b", "").', "s.", "t ( x ,\n y ) .", "u().",
+    "# a comment\n", "\n", "   ", "cell(sign, world).", "v(_x, a_b).", 'w("esc \\" q").',
+    "p(a) :- q(a).", "sign a { name \"A\" }", "p(?x) :- q(?x), ?x = 2-1.", "x(1).y(2).",
+]), max_size=12)
+
+
+@settings(max_examples=150, deadline=None)
+@given(_FACT_TEXTS, st.sampled_from(["", " ", "\n"]))
+def test_leading_facts_read_without_lark_match_lark_with_positions(pieces, glue):
+    text = glue.join(pieces)
+    try:
+        fast = parse(text, "f.sign")
+    except SignSyntaxError as err:
+        fast_error: str | None = err.render()
+    else:
+        fast_error = None
+    # A rule in front makes lark read every statement; one line more.
+    try:
+        slow = parse("x :- y.\n" + text, "f.sign")
+    except SignSyntaxError as err:
+        lines = err.render().splitlines()
+        line = int(lines[0].split(":")[1]) - 1
+        assert fast_error is not None
+        assert fast_error.splitlines()[0] == lines[0].replace(f"f.sign:{line + 1}:", f"f.sign:{line}:", 1)
+        return
+    assert fast_error is None
+    expected = [(v, ln - 1, *rest) if isinstance(ln, int) else (v, ln, *rest)
+                for v, ln, *rest in _places(slow)[3:]]
+    assert _places(fast) == expected

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from semiotics.cli.output import Command, out, table
-from semiotics.errors import ConfigurationError
+from semiotics.cli.output import Command, out, table, warning
+from semiotics.errors import ConfigurationError, ErrorGroup, SemioticsError
 from semiotics.grammar.syntax import Atom, Const, Text, Var, format_value
 from semiotics.model.specs import Fact
 
@@ -29,7 +29,7 @@ def _json_value(value: Any) -> Any:
 
 
 def _instantiate(atom: Atom, answer: dict[str, Any]) -> Atom:
-    args = tuple(Const(answer[a.name]) if isinstance(a, Var) else a for a in atom.args)
+    args = tuple(Const(answer[a.name]) if isinstance(a, Var) and a.name in answer else a for a in atom.args)
     return Atom(atom.predicate, args, atom.position)
 
 
@@ -42,12 +42,31 @@ def _query_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
+def _error_entries(err: SemioticsError) -> list[dict[str, Any]]:
+    found = err.errors if isinstance(err, ErrorGroup) else [err]
+    return [e.as_dict() for e in found]
+
+
 def _query(args: argparse.Namespace) -> int:
+    if not args.json:
+        return _answer(args)
+    try:
+        return _answer(args)
+    except SemioticsError as err:
+        # --json: the errors as data on standard output (code, message, place,
+        # hint); the report for people still goes to standard error.
+        out(json.dumps({"errors": _error_entries(err)}, indent=2) + "\n")
+        raise
+
+
+def _answer(args: argparse.Namespace) -> int:
     from semiotics.logic.inference import evaluate, parse_atom
     from semiotics.model import load
 
     model = load(Path(args.file))
     interpretation = evaluate(model)
+    for note in interpretation.warnings:
+        sys.stderr.write(warning(note.message, note.position, note.hint))
     atoms = [parse_atom(args.atom)] if args.atom else [q.atom for q in model.queries]
     if not atoms:
         raise ConfigurationError(f"{args.file} has no query statements; give an ATOM")
@@ -78,7 +97,7 @@ def _query(args: argparse.Namespace) -> int:
             if not answers:
                 out("  no answers\n")
             continue
-        names = list(dict.fromkeys(atom.variables()))
+        names = list(dict.fromkeys(atom.named_variables()))
         if not names:
             out("  yes\n" if answers else "  no\n")
         elif not answers:

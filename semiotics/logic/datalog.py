@@ -1,37 +1,44 @@
-"""A Datalog engine: stratified negation, comparisons, semi-naive evaluation.
+"""A Datalog engine: stratified negation, arithmetic, semi-naive evaluation.
 
-Rules are compiled into join plans. A plan matches the positive body atoms one
-after another; the tuples matched so far are concatenated into one *row*, so a
-variable is a fixed index into the row and every key, check and head is an
-``operator.itemgetter`` over it (no per-tuple dictionary of bindings). Each
-relation keeps hash indexes on the argument positions that plans look up,
-built on first use and kept up to date as facts are added.
+Rules are compiled into plans (:mod:`semiotics.logic.plans`) over the
+relations of a database (:mod:`semiotics.logic.relations`); this module runs
+them. Evaluation is bottom-up, stratum by stratum (strongly connected
+components of the predicate graph, in topological order), semi-naive inside a
+stratum: after a first full pass, each rule is re-run once per recursive body
+atom with that atom restricted to the facts new in the last round, placed
+first in the join. The last match of a plan, and the assignments after it,
+run as C-level ``map``/``filter`` stages over a whole index bucket, and the
+candidate facts of a round are deduplicated in order with ``dict.fromkeys``
+and ``filterfalse``, so the innermost loops run no Python bytecode per row
+beyond the rule's own tests.
 
-Evaluation is bottom-up, stratum by stratum (strongly connected components of
-the predicate graph, in topological order), semi-naive inside a stratum: after
-a first full pass, each rule is re-run once per recursive body atom with that
-atom restricted to the facts new in the last round, placed first in the join.
-
-With provenance on, the first derivation of each fact is kept (the plan and
-the row). A fact's first derivation only uses facts known before it, so every
-proof built from them is well-founded.
+Every derived fact keeps the rule that first derived it and the *rank* of the
+round that did (given facts have rank 0). A round only sees facts of earlier
+rounds, so the body of that rule can be matched again, later and on demand,
+with facts of lower rank (:func:`~semiotics.logic.proofs.derivation`): proofs
+are well-founded and cost nothing during evaluation.
 """
 
 from __future__ import annotations
 
+import bisect
 import contextlib
+import functools
 import gc
 import operator
+from collections import defaultdict
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from itertools import filterfalse
 from typing import Any
 
-import networkx as nx
-
-from semiotics.errors import LogicError, SemioticsError, SignReferenceError
-from semiotics.grammar.syntax import Atom, Clause, Comparison, Const, Negation, Text, Var
-from semiotics.model.settings import did_you_mean
-from semiotics.positions import Position
+from semiotics.errors import ConfigurationError, LogicError, SemioticsError
+from semiotics.grammar.syntax import Atom, Clause, Comparison
+from semiotics.logic.arithmetic import COMPARISONS, compare
+from semiotics.logic.checks import Stratum, check_arities, check_safety, stratify
+from semiotics.logic.plans import Assign, Plan, Step, Warnings, build_plan, join_order, value_test
+from semiotics.logic.proofs import derivation, extend, ground_atoms, literal_order, unify, unknown_predicate
+from semiotics.logic.relations import Database, Key, Relation, Row, index_rows
 
 __all__ = [
     "Relation",
@@ -41,529 +48,360 @@ __all__ = [
     "check_arities",
     "compare",
     "COMPARISONS",
+    "DEFAULT_MAX_FACTS",
+    "evaluate_program",
+    "derivation",
+    "extend",
+    "literal_order",
+    "unify",
+    "ground_atoms",
+    "unknown_predicate",
 ]
 
-Row = tuple[Any, ...]
-Key = Any
+_EMPTY: frozenset[Row] = frozenset()
+
+#: How many facts (given and derived) an evaluation may hold by default.
+DEFAULT_MAX_FACTS = 10_000_000
 
 
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+class _Budget:
+    """The fact budget: how far an accumulator may grow before an exact count."""
+
+    def __init__(self, max_facts: int, used: int) -> None:
+        self.max_facts = max_facts
+        self.used = used  # facts in the database and pending in this round
+        self.cap = max_facts - used
+        self.plan: Plan | None = None
+        self.known: set[Row] = set()
+        self.pending: dict[Row, Any] = {}
+
+    def over(self, acc: list[Row]) -> None:
+        """Called when ``acc`` holds more candidates than the slack: count exactly."""
+        known, pending = self.known, self.pending
+        fresh = sum(1 for f in set(acc) if f not in known and f not in pending)
+        slack = self.max_facts - self.used
+        if fresh > slack:
+            assert self.plan is not None
+            raise_budget(self.plan.clause, self.max_facts, self.used + fresh)
+        self.cap = len(acc) + (slack - fresh)
 
 
-def compare(op: str, left: object, right: object) -> bool:
-    """Evaluate a comparison between two constants.
-
-    ``=`` and ``!=`` compare any constants. The orderings compare numbers with
-    numbers, identifiers with identifiers and strings with strings; between
-    constants of different types they are false.
-
-    Examples
-    --------
-    >>> compare("<", 2, 3.5), compare("<", "a", "b"), compare("<", 2, "b"), compare("!=", 2, "b")
-    (True, True, False, True)
-    """
-    if op == "=":
-        return left == right
-    if op == "!=":
-        return left != right
-    same = (
-        (_is_number(left) and _is_number(right))
-        or (type(left) is str and type(right) is str)
-        or (isinstance(left, Text) and isinstance(right, Text))
+def raise_budget(clause: Clause, max_facts: int, reached: int) -> None:
+    """The fact-budget error, at the rule that crossed it."""
+    raise LogicError(
+        f"fact budget exceeded: {reached} facts (more than max_facts={max_facts}) "
+        f"while evaluating the rule {clause}",
+        clause.position,
+        "a recursive rule with arithmetic can derive facts without end: bound it with a comparison "
+        "(e.g. ?n < 100), or raise the budget (evaluate(..., max_facts=N))",
+        code="fact-budget",
     )
-    if not same:
-        return False
-    return bool(COMPARISONS[op](left, right))
 
 
-COMPARISONS: dict[str, Callable[[Any, Any], Any]] = {
-    "<": operator.lt,
-    "<=": operator.le,
-    ">": operator.gt,
-    ">=": operator.ge,
-}
-
-
-class Relation:
-    """The tuples of one predicate, with hash indexes on argument positions."""
-
-    __slots__ = ("name", "arity", "tuples", "rows", "indexes")
-
-    def __init__(self, name: str, arity: int) -> None:
-        self.name = name
-        self.arity = arity
-        self.tuples: set[Row] = set()
-        self.rows: list[Row] = []
-        self.indexes: dict[tuple[int, ...], dict[Key, list[Row]]] = {}
-
-    def add(self, row: Row) -> bool:
-        if row in self.tuples:
-            return False
-        self.tuples.add(row)
-        self.rows.append(row)
-        for positions, index in self.indexes.items():
-            index.setdefault(_key(row, positions), []).append(row)
-        return True
-
-    def extend_new(self, rows: list[Row]) -> None:
-        """Add rows known to be absent (and distinct), indexes included."""
-        self.tuples.update(rows)
-        self.rows.extend(rows)
-        for positions, index in self.indexes.items():
-            get = operator.itemgetter(*positions)  # _key, hoisted out of the loop
-            for row in rows:
-                k = get(row)
-                bucket = index.get(k)
-                if bucket is None:
-                    index[k] = [row]
-                else:
-                    bucket.append(row)
-
-    def index(self, positions: tuple[int, ...]) -> dict[Key, list[Row]]:
-        found = self.indexes.get(positions)
-        if found is None:
-            found = {}
-            get = operator.itemgetter(*positions)
-            for row in self.rows:
-                found.setdefault(get(row), []).append(row)
-            self.indexes[positions] = found
-        return found
-
-
-def _key(row: Row, positions: tuple[int, ...]) -> Key:
-    """An index key: the value at one position, or the tuple of several
-    (what ``operator.itemgetter(*positions)`` returns)."""
-    return operator.itemgetter(*positions)(row)
-
-
-def _getter(parts: list[tuple[bool, Any]], scalar: bool) -> Callable[[Row], Any]:
-    """A function row -> key; parts are (from_row, index_or_constant)."""
-    if not parts:  # a propositional atom: its only tuple is ()
-        return lambda row: ()
-    if all(from_row for from_row, _ in parts):
-        indexes = [i for _, i in parts]
-        if scalar and len(indexes) == 1:
-            return operator.itemgetter(indexes[0])
-        if len(indexes) == 1:
-            i0 = indexes[0]
-            return lambda row: (row[i0],)
-        return operator.itemgetter(*indexes)
-    if scalar and len(parts) == 1:
-        constant = parts[0][1]
-        return lambda row: constant
-    frozen = tuple(parts)
-    return lambda row: tuple(row[v] if from_row else v for from_row, v in frozen)
-
-
-@dataclass(frozen=True)
-class _Step:
-    """Match one positive atom: look up an index with the bound arguments."""
-
-    literal: int  # index of the atom in the rule body
-    predicate: str
-    arity: int
-    key_positions: tuple[int, ...]  # argument positions bound before the step
-    key: Callable[[Row], Key] | None
-    equal_pairs: tuple[tuple[int, int], ...]  # repeated new variables in the atom
-    delta: bool
-
-
-@dataclass(frozen=True)
-class _Filter:
-    """A negation or comparison, run as soon as its variables are bound."""
-
-    literal: int
-    test: Callable[[Row], bool]
-
-
-@dataclass(frozen=True)
-class Plan:
-    """One way of evaluating a rule: the join order and where each variable is."""
-
-    rule: int
-    clause: Clause
-    steps: tuple[_Step, ...]
-    filters_after: tuple[tuple[_Filter, ...], ...]  # filters after each step (and before any at [0])
-    head: Callable[[Row], Row]
-    head_predicate: str
-    variables: dict[str, int] = field(hash=False, compare=False)
-
-    def split(self, row: Row) -> dict[int, Row]:
-        """The tuple each positive body atom matched, by body index."""
-        out: dict[int, Row] = {}
-        offset = 0
-        for step in self.steps:
-            out[step.literal] = row[offset : offset + step.arity]
-            offset += step.arity
-        return out
-
-
-def _term_part(term: Var | Const, variables: dict[str, int]) -> tuple[bool, Any]:
-    if isinstance(term, Var):
-        return (True, variables[term.name])
-    return (False, term.value)
-
-
-def _filter_test(literal: Negation | Comparison, variables: dict[str, int], db: Database) -> Callable[[Row], bool]:
-    if isinstance(literal, Comparison):
-        left = _term_part(literal.left, variables)
-        right = _term_part(literal.right, variables)
-        op = literal.op
-        lf, lv = left
-        rf, rv = right
-        if op in ("=", "!=") and lf and rf:
-            eq = operator.eq if op == "=" else operator.ne
-            return lambda row: bool(eq(row[lv], row[rv]))
-        if op == "!=" and lf and not rf:
-            return lambda row: bool(row[lv] != rv)
-        return lambda row: compare(op, row[lv] if lf else lv, row[rv] if rf else rv)
-    atom = literal.atom
-    relation = db.relation(atom.predicate, atom.arity)
-    key = _getter([_term_part(a, variables) for a in atom.args], scalar=False)
-    tuples = relation.tuples
-    return lambda row: key(row) not in tuples
-
-
-def _plan(
-    rule_id: int,
-    clause: Clause,
-    order: list[int],
-    delta_literal: int | None,
-    db: Database,
-) -> Plan:
-    variables: dict[str, int] = {}
-    width = 0
-    steps: list[_Step] = []
-    filters: list[list[_Filter]] = [[]]
-    pending = [i for i, lit in enumerate(clause.body) if not isinstance(lit, Atom)]
-    for literal_index in order:
-        atom = clause.body[literal_index]
-        assert isinstance(atom, Atom)
-        parts: list[tuple[bool, Any]] = []
-        positions: list[int] = []
-        equal_pairs: list[tuple[int, int]] = []
-        fresh: dict[str, int] = {}
-        for position, term in enumerate(atom.args):
-            if isinstance(term, Const):
-                positions.append(position)
-                parts.append((False, term.value))
-            elif term.name in variables:
-                positions.append(position)
-                parts.append((True, variables[term.name]))
-            elif term.name in fresh:
-                equal_pairs.append((fresh[term.name], position))
-            else:
-                fresh[term.name] = position
-        key = _getter(parts, scalar=True) if parts else None
-        steps.append(
-            _Step(literal_index, atom.predicate, atom.arity, tuple(positions), key,
-                  tuple(equal_pairs), delta_literal == literal_index)
-        )
-        for name, position in fresh.items():
-            variables[name] = width + position
-        width += atom.arity
-        ready: list[_Filter] = []
-        for i in list(pending):
-            literal = clause.body[i]
-            assert isinstance(literal, (Negation, Comparison))
-            names = _literal_variables(literal)
-            if all(n in variables for n in names):
-                ready.append(_Filter(i, _filter_test(literal, variables, db)))
-                pending.remove(i)
-        filters.append(ready)
-    # Filters with no variables at all run before the first step.
-    for i in list(pending):
-        literal = clause.body[i]
-        assert isinstance(literal, (Negation, Comparison))
-        filters[0].append(_Filter(i, _filter_test(literal, variables, db)))
-    head = _getter([_term_part(a, variables) for a in clause.head.args], scalar=False)
-    return Plan(rule_id, clause, tuple(steps), tuple(tuple(f) for f in filters), head,
-                clause.head.predicate, variables)
-
-
-def _literal_variables(literal: Atom | Negation | Comparison) -> list[str]:
-    if isinstance(literal, Atom):
-        return literal.variables()
-    if isinstance(literal, Negation):
-        return literal.atom.variables()
-    return [t.name for t in (literal.left, literal.right) if isinstance(t, Var)]
-
-
-def _join_order(clause: Clause, first: int | None) -> list[int]:
-    """Positive atoms in join order: ``first`` (the delta atom) leads, then
-    greedily the atom with the most arguments already bound."""
-    remaining = [i for i, lit in enumerate(clause.body) if isinstance(lit, Atom)]
-    order: list[int] = []
-    bound: set[str] = set()
-    if first is not None:
-        remaining.remove(first)
-        order.append(first)
-        bound.update(_literal_variables(clause.body[first]))  # type: ignore[arg-type]
-    while remaining:
-        def score(i: int) -> tuple[int, int]:
-            atom = clause.body[i]
-            assert isinstance(atom, Atom)
-            n = sum(1 for a in atom.args if isinstance(a, Const) or a.name in bound)
-            return (-n, remaining.index(i))
-        best = min(remaining, key=score)
-        remaining.remove(best)
-        order.append(best)
-        bound.update(_literal_variables(clause.body[best]))  # type: ignore[arg-type]
-    return order
-
-
-class Database:
-    """Relations by predicate, plus where each fact came from."""
-
-    def __init__(self) -> None:
-        self.relations: dict[str, Relation] = {}
-        self.origins: dict[tuple[str, Row], Position | None] = {}
-        self.derivations: dict[str, dict[Row, tuple[Plan, Row]]] = {}
-
-    def relation(self, predicate: str, arity: int) -> Relation:
-        rel = self.relations.get(predicate)
-        if rel is None:
-            rel = self.relations[predicate] = Relation(predicate, arity)
-        return rel
-
-    def add_fact(self, predicate: str, args: Row, position: Position | None) -> None:
-        if self.relation(predicate, len(args)).add(args):
-            self.origins[(predicate, args)] = position
-
-    def holds(self, predicate: str, args: Row) -> bool:
-        rel = self.relations.get(predicate)
-        return rel is not None and args in rel.tuples
-
-
-def _run_plan(plan: Plan, db: Database, delta: dict[str, list[Row]], emit: Callable[[Row], None]) -> None:
-    """Enumerate the rows of a plan and call ``emit`` on each."""
-    for test in plan.filters_after[0]:
-        if not test.test(()):
+def _run_plan(
+    plan: Plan, db: Database, delta: dict[str, list[Row]], acc: list[Row], budget: _Budget,
+    warnings: Warnings,
+) -> None:
+    """Enumerate the rows of a plan; add each head fact to ``acc``."""
+    for f in plan.filters_after[0]:
+        if not f.test(()):
             return
-    steps = plan.steps
+    ops = plan.ops
+    head = plan.head
+    n = len(ops)
+
+    def checked(level: int) -> Callable[[Row], bool] | None:
+        """The test of the row after op ``level``: repeated variables, then filters."""
+        op = ops[level]
+        tests = tuple(f.test for f in plan.filters_after[level + 1])
+        pairs: tuple[tuple[int, int], ...] = ()
+        if isinstance(op, Step) and op.equal_pairs:
+            offset = _offset(ops, level)
+            pairs = tuple((offset + a, offset + b) for a, b in op.equal_pairs)
+        if not tests and not pairs:
+            return None
+        if not pairs and len(tests) == 1:
+            return tests[0]
+
+        def check(row: Row) -> bool:
+            for a, b in pairs:
+                if row[a] != row[b]:
+                    return False
+            for test in tests:
+                if not test(row):
+                    return False
+            return True
+        return check
 
     def make(level: int) -> Callable[[Row], None]:
-        if level == len(steps):
+        if level == n:  # after an assignment, or a plan with no operations
+            def emit(row: Row) -> None:
+                acc.append(head(row))
+                if len(acc) > budget.cap:
+                    budget.over(acc)
             return emit
-        step = steps[level]
-        after = tuple(f.test for f in plan.filters_after[level + 1])
-        nxt = make(level + 1)
-        pairs = step.equal_pairs
-        if after or pairs:
-            nxt = _checked(nxt, after, pairs, _offset(steps, level))
-        if step.delta:
-            source = delta.get(step.predicate, [])
-            if step.key is None:
-                return _scan(source, nxt)
-            return _scan_matching(source, step.key, step.key_positions, nxt)
-        relation = db.relation(step.predicate, step.arity)
-        if step.key is None:
-            return _scan(relation.rows, nxt)
-        return _lookup(relation.index(step.key_positions).get, step.key, nxt)
+        op = ops[level]
+        check = checked(level)
+        if isinstance(op, Assign):
+            return _assign(op, check, make(level + 1), plan, warnings)
+        # The last atom match (only assignments after it) runs in bulk.
+        last = all(isinstance(o, Assign) for o in ops[level + 1:])
+        if op.delta:
+            source = delta.get(op.predicate, [])
+            if op.key is None:
+                if last:
+                    return _bulk_scan(source, tail(level), acc, budget, level == 0)
+                return _scan(source, make(level + 1), check, level == 0)
+            get_bucket = _group(source, op.key_positions).get
+        else:
+            relation = db.relation(op.predicate, op.arity)
+            if op.range is not None:
+                column = None if op.predicate in db.growing else relation.sorted_column(op.range.position)
+                if column is not None:
+                    get_range = _range_getter(column, op.range.op)
+                    if last:
+                        return _bulk_lookup(get_range, op.range.value, tail(level), acc, budget)
+                    return _lookup(get_range, op.range.value, make(level + 1), check)
+                check = _both(op.range.test, check)
+                if last:
+                    return _bulk_scan(relation.rows, tail(level, op.range.test), acc, budget, level == 0)
+                return _scan(relation.rows, make(level + 1), check, level == 0)
+            if op.key is None:
+                if last:
+                    return _bulk_scan(relation.rows, tail(level), acc, budget, level == 0)
+                return _scan(relation.rows, make(level + 1), check, level == 0)
+            get_bucket = relation.index(op.key_positions).get
+        if last:
+            return _bulk_lookup(get_bucket, op.key, tail(level), acc, budget)
+        return _lookup(get_bucket, op.key, make(level + 1), check)
+
+    def tail(level: int, first_test: Callable[[Row], bool] | None = None) -> Callable[[Iterable[Row]], Iterable[Row]]:
+        """Rows matched by the last atom -> head facts: its checks, then each
+        assignment and its checks, as C-level filter/map stages."""
+        stages: list[tuple[bool, Callable[[Row], Any]]] = []
+        check = _both(first_test, checked(level))
+        if check is not None:
+            stages.append((True, check))
+        for k in range(level + 1, n):
+            op = ops[k]
+            assert isinstance(op, Assign)
+            tests = _value_tests(plan, k, warnings)
+            if tests is not None:
+                stages.append((False, _extender(op, plan, warnings, tests)))
+                continue
+            stages.append((False, _extender(op, plan, warnings)))
+            check = checked(k)
+            if check is not None:
+                stages.append((True, check))
+        if not stages:
+            return functools.partial(map, head)
+        frozen = tuple(stages)
+
+        def apply(rows: Iterable[Row]) -> Iterable[Row]:
+            for is_filter, fn in frozen:
+                rows = filter(fn, rows) if is_filter else filter(_is_row, map(fn, rows))
+            return map(head, rows)
+        return apply
 
     make(0)(())
 
 
-def _scan(rows: list[Row], nxt: Callable[[Row], None]) -> Callable[[Row], None]:
-    def run(row: Row) -> None:
-        for t in rows:
-            nxt(row + t)
-    return run
+def _group(rows: list[Row], positions: tuple[int, ...]) -> dict[Key, list[Row]]:
+    """A one-off index of ``rows`` (the delta of a round) on ``positions``."""
+    out: defaultdict[Key, list[Row]] = defaultdict(list)
+    index_rows(out, positions, rows)
+    return out
 
 
-def _scan_matching(
-    rows: list[Row], key: Callable[[Row], Key], positions: tuple[int, ...], nxt: Callable[[Row], None]
+def _offset(ops: tuple[Step | Assign, ...], level: int) -> int:
+    return sum(op.arity if isinstance(op, Step) else 1 for op in ops[:level])
+
+
+def _assign(
+    op: Assign, check: Callable[[Row], bool] | None, nxt: Callable[[Row], None], plan: Plan, warnings: Warnings
 ) -> Callable[[Row], None]:
+    value = op.value
+    rule, clause, literal = plan.rule, plan.clause, op.literal
+
     def run(row: Row) -> None:
-        k = key(row)
-        for t in rows:
-            if _key(t, positions) == k:
-                nxt(row + t)
+        try:
+            v = value(row)
+        except ZeroDivisionError:
+            warnings.division_by_zero(rule, clause, literal)
+            return
+        except (ArithmeticError, TypeError):
+            return
+        extended = row + (v,)
+        if check is None or check(extended):
+            nxt(extended)
     return run
+
+
+def _scan(
+    rows: list[Row], nxt: Callable[[Row], None], check: Callable[[Row], bool] | None, first: bool
+) -> Callable[[Row], None]:
+    if first:  # the row so far is (): the matched tuple is the row
+        if check is None:
+            def run0(row: Row) -> None:
+                for t in rows:
+                    nxt(t)
+            return run0
+
+        def run0_checked(row: Row) -> None:
+            for t in filter(check, rows):
+                nxt(t)
+        return run0_checked
+    if check is None:
+        def run(row: Row) -> None:
+            for t in rows:
+                nxt(row + t)
+        return run
+
+    def run_checked(row: Row) -> None:
+        for r in filter(check, map(row.__add__, rows)):
+            nxt(r)
+    return run_checked
 
 
 def _lookup(
-    get: Callable[[Key, tuple[()]], Iterable[Row]], key: Callable[[Row], Key], nxt: Callable[[Row], None]
+    get: Callable[[Key], list[Row] | None], key: Callable[[Row], Key], nxt: Callable[[Row], None],
+    check: Callable[[Row], bool] | None,
 ) -> Callable[[Row], None]:
+    if check is None:
+        def run(row: Row) -> None:
+            bucket = get(key(row))
+            if bucket is not None:
+                for t in bucket:
+                    nxt(row + t)
+        return run
+
+    def run_checked(row: Row) -> None:
+        bucket = get(key(row))
+        if bucket is not None:
+            for r in filter(check, map(row.__add__, bucket)):
+                nxt(r)
+    return run_checked
+
+
+_is_row = functools.partial(operator.is_not, None)
+
+
+def _both(
+    first: Callable[[Row], bool] | None, second: Callable[[Row], bool] | None
+) -> Callable[[Row], bool] | None:
+    if first is None or second is None:
+        return first or second
+    return lambda row: first(row) and second(row)
+
+
+def _range_getter(column: tuple[list[Any], list[Row]], op: str) -> Callable[[Any], list[Row] | None]:
+    """value -> the rows whose sorted key stands in ``op`` to it."""
+    keys, rows = column
+
+    def get(value: Any) -> list[Row] | None:
+        if type(value) is not int and type(value) is not float or value != value:
+            return None  # an ordering with a non-number (or NaN) holds for no number
+        if op == "<":
+            return rows[:bisect.bisect_left(keys, value)]
+        if op == "<=":
+            return rows[:bisect.bisect_right(keys, value)]
+        if op == ">":
+            return rows[bisect.bisect_right(keys, value):]
+        return rows[bisect.bisect_left(keys, value):]
+    return get
+
+
+def _value_tests(plan: Plan, level: int, warnings: Warnings) -> tuple[Callable[[Any], bool], ...] | None:
+    """The checks after assignment ``level`` as tests of the assigned value
+    alone, when every one of them can be (see ``value_test``)."""
+    op = plan.ops[level]
+    filters = plan.filters_after[level + 1]
+    if not isinstance(op, Assign) or op.simple is None or not filters:
+        return None
+    column = _offset(plan.ops, level)  # where the assigned value goes
+    name = next(n for n, i in plan.variables.items() if i == column)
+    tests = []
+    for f in filters:
+        other = plan.clause.body[f.literal]
+        if not isinstance(other, Comparison) or set(other.variables()) != {name}:
+            return None
+        test = value_test(other, name, _noting(plan, f.literal, warnings))
+        if test is None:
+            return None
+        tests.append(test)
+    return tuple(tests)
+
+
+def _noting(plan: Plan, literal: int, warnings: Warnings) -> Callable[[], None]:
+    return lambda: warnings.division_by_zero(plan.rule, plan.clause, literal)
+
+
+def _extender(
+    op: Assign, plan: Plan, warnings: Warnings, tests: tuple[Callable[[Any], bool], ...] = ()
+) -> Callable[[Row], Row | None]:
+    """row -> row plus the assigned value, or None where there is no value
+    (or, with ``tests``, where the value fails one)."""
+    value = op.value
+    rule, clause, literal = plan.rule, plan.clause, op.literal
+    if op.simple is not None:
+        fn, i, second, second_is_var = op.simple
+
+        def fused(row: Row) -> Row | None:
+            a = row[i]
+            b = row[second] if second_is_var else second
+            ta, tb = type(a), type(b)
+            if (ta is int or ta is float) and (tb is int or tb is float):
+                try:
+                    v = fn(a, b)
+                except ZeroDivisionError:
+                    warnings.division_by_zero(rule, clause, literal)
+                    return None
+                except ArithmeticError:
+                    return None
+                for test in tests:
+                    if not test(v):
+                        return None
+                return row + (v,)
+            return None
+        return fused
+    assert not tests
+
+    def extended(row: Row) -> Row | None:
+        try:
+            return row + (value(row),)
+        except ZeroDivisionError:
+            warnings.division_by_zero(rule, clause, literal)
+        except (ArithmeticError, TypeError):
+            pass
+        return None
+    return extended
+
+
+def _bulk_scan(
+    rows: list[Row], apply: Callable[[Iterable[Row]], Iterable[Row]], acc: list[Row], budget: _Budget, first: bool,
+) -> Callable[[Row], None]:
+    extend = acc.extend
+
     def run(row: Row) -> None:
-        for t in get(key(row), ()):
-            nxt(row + t)
+        extend(apply(rows if first else map(row.__add__, rows)))
+        if len(acc) > budget.cap:
+            budget.over(acc)
     return run
 
 
-def _emitter(
-    plan: Plan, known: set[Row], new: dict[Row, tuple[Plan, Row] | None], provenance: bool
+def _bulk_lookup(
+    get: Callable[[Key], list[Row] | None], key: Callable[[Row], Key],
+    apply: Callable[[Iterable[Row]], Iterable[Row]], acc: list[Row], budget: _Budget,
 ) -> Callable[[Row], None]:
-    head = plan.head
-    if provenance:
-        def keep(row: Row) -> None:
-            fact = head(row)
-            if fact not in known and fact not in new:
-                new[fact] = (plan, row)
-        return keep
-
-    def count(row: Row) -> None:
-        fact = head(row)
-        if fact not in known:
-            new[fact] = None
-    return count
-
-
-def _offset(steps: tuple[_Step, ...], level: int) -> int:
-    return sum(s.arity for s in steps[:level])
-
-
-def _checked(
-    inner: Callable[[Row], None],
-    tests: tuple[Callable[[Row], bool], ...],
-    pairs: tuple[tuple[int, int], ...],
-    offset: int,
-) -> Callable[[Row], None]:
-    absolute = tuple((offset + a, offset + b) for a, b in pairs)
+    extend = acc.extend
 
     def run(row: Row) -> None:
-        for a, b in absolute:
-            if row[a] != row[b]:
-                return
-        for test in tests:
-            if not test(row):
-                return
-        inner(row)
+        bucket = get(key(row))
+        if bucket is not None:
+            extend(apply(map(row.__add__, bucket)))
+            if len(acc) > budget.cap:
+                budget.over(acc)
     return run
-
-
-def check_arities(
-    clauses: Iterable[Clause], facts: Iterable[tuple[str, int, Position | None]], queries: Iterable[Atom]
-) -> dict[str, int]:
-    """Each predicate's arity; an error where one is used with two.
-
-    Raises
-    ------
-    LogicError
-        At the first use with a different arity than the first one seen.
-    """
-    arities: dict[str, tuple[int, Position | None]] = {}
-    errors: list[SemioticsError] = []
-
-    def see(name: str, arity: int, pos: Position | None) -> None:
-        first = arities.get(name)
-        if first is None:
-            arities[name] = (arity, pos)
-        elif first[0] != arity:
-            errors.append(LogicError(
-                f"predicate '{name}' is used with {arity} argument{'s' * (arity != 1)} here "
-                f"and {first[0]} at {first[1] or 'an earlier use'}",
-                pos,
-                "a predicate has one arity; rename one of them",
-            ))
-
-    for name, arity, pos in facts:
-        see(name, arity, pos)
-    for clause in clauses:
-        see(clause.head.predicate, clause.head.arity, clause.head.position)
-        for literal in clause.body:
-            atom = literal.atom if isinstance(literal, Negation) else literal
-            if isinstance(atom, Atom):
-                see(atom.predicate, atom.arity, atom.position)
-    for atom in queries:
-        see(atom.predicate, atom.arity, atom.position)
-    if errors:
-        from semiotics.model.loader import raise_collected
-
-        raise_collected(errors)
-    return {name: arity for name, (arity, _) in arities.items()}
-
-
-def _check_safety(clause: Clause, errors: list[SemioticsError]) -> None:
-    positive: set[str] = set()
-    for literal in clause.body:
-        if isinstance(literal, Atom):
-            positive.update(literal.variables())
-    for term in clause.head.args:
-        if isinstance(term, Var) and term.name not in positive:
-            errors.append(LogicError(
-                f"unsafe rule: head variable '?{term.name}' is not bound by a positive atom of the body",
-                term.position or clause.position,
-                f"add an atom that binds ?{term.name}, e.g. sign(?{term.name})",
-            ))
-    for literal in clause.body:
-        if isinstance(literal, Atom):
-            continue
-        where = "under 'not'" if isinstance(literal, Negation) else "in a comparison"
-        terms = literal.atom.args if isinstance(literal, Negation) else (literal.left, literal.right)
-        for term in terms:
-            if isinstance(term, Var) and term.name not in positive:
-                errors.append(LogicError(
-                    f"unsafe rule: variable '?{term.name}' is used only {where}",
-                    term.position or literal.position,
-                    f"bind ?{term.name} with a positive atom of the body",
-                ))
-
-
-@dataclass(frozen=True)
-class _Stratum:
-    predicates: frozenset[str]
-    rules: tuple[int, ...]
-
-
-def _stratify(clauses: list[Clause]) -> list[_Stratum]:
-    graph = nx.DiGraph()
-    negative: dict[tuple[str, str], Clause] = {}
-    for clause in clauses:
-        head = clause.head.predicate
-        graph.add_node(head)
-        for literal in clause.body:
-            if isinstance(literal, Atom):
-                graph.add_edge(literal.predicate, head)
-            elif isinstance(literal, Negation):
-                graph.add_edge(literal.atom.predicate, head)
-                negative.setdefault((literal.atom.predicate, head), clause)
-    condensed = nx.condensation(graph)
-    members = condensed.graph["mapping"]
-    for (body, head), clause in negative.items():
-        if members[body] == members[head]:
-            component = {n for n, c in members.items() if c == members[body]}
-            cycle = _cycle_through(graph.subgraph(component), body, head)
-            places = [
-                f"  {c.head.predicate} at {c.position}" for c in clauses
-                if c.head.predicate in component and c.position is not None
-            ]
-            if body == head:
-                message = f"negation through recursion: '{head}' depends on 'not {body}' (itself)"
-            else:
-                message = (f"negation through recursion: '{head}' depends on 'not {body}', and "
-                           f"'{body}' depends on '{head}' (cycle {' -> '.join(cycle)})")
-            raise LogicError(
-                message,
-                _negation_position(clause, body) or clause.position,
-                "the rules of the cycle:\n" + "\n".join(places),
-            )
-    by_head: dict[str, list[int]] = {}
-    for i, clause in enumerate(clauses):
-        by_head.setdefault(clause.head.predicate, []).append(i)
-    strata: list[_Stratum] = []
-    for component in nx.topological_sort(condensed):
-        predicates = frozenset(condensed.nodes[component]["members"])
-        rules = tuple(i for p in sorted(predicates) for i in by_head.get(p, []))
-        if rules:
-            strata.append(_Stratum(predicates, tuple(sorted(rules))))
-    return strata
-
-
-def _negation_position(clause: Clause, predicate: str) -> Position | None:
-    for literal in clause.body:
-        if isinstance(literal, Negation) and literal.atom.predicate == predicate:
-            return literal.position
-    return None
-
-
-def _cycle_through(graph: nx.DiGraph, body: str, head: str) -> list[str]:
-    try:
-        path = nx.shortest_path(graph, head, body)
-    except nx.NetworkXNoPath:  # pragma: no cover - same component implies a path
-        path = [head]
-    return [body, *path]
 
 
 @dataclass
@@ -571,7 +409,7 @@ class CompiledProgram:
     """Rules checked and stratified, ready to evaluate over a database."""
 
     clauses: list[Clause]
-    strata: list[_Stratum]
+    strata: list[Stratum]
 
 
 def compile_program(clauses: Iterable[Clause]) -> CompiledProgram:
@@ -585,12 +423,12 @@ def compile_program(clauses: Iterable[Clause]) -> CompiledProgram:
     rules = [c for c in clauses if not c.is_fact]
     errors: list[SemioticsError] = []
     for clause in rules:
-        _check_safety(clause, errors)
+        check_safety(clause, errors)
     if errors:
         from semiotics.model.loader import raise_collected
 
         raise_collected(errors)
-    return CompiledProgram(rules, _stratify(rules))
+    return CompiledProgram(rules, stratify(rules))
 
 
 @contextlib.contextmanager
@@ -615,85 +453,98 @@ def _collector_paused() -> Iterator[None]:
             gc.enable()
 
 
-def evaluate_program(program: CompiledProgram, db: Database, provenance: bool = True) -> None:
-    """Derive every fact the rules entail, stratum by stratum, into ``db``."""
+def evaluate_program(
+    program: CompiledProgram, db: Database, provenance: bool = True, max_facts: int = DEFAULT_MAX_FACTS
+) -> None:
+    """Derive every fact the rules entail, stratum by stratum, into ``db``.
+
+    Raises
+    ------
+    ConfigurationError
+        When ``max_facts`` is not a positive integer.
+    LogicError
+        (``fact-budget``) When the database would hold more than ``max_facts`` facts.
+    """
+    if type(max_facts) is not int or max_facts < 1:
+        raise ConfigurationError(f"max_facts must be a positive integer, not {max_facts!r}",
+                                 code="bad-max-facts")
+    if db.size() > max_facts:
+        raise LogicError(f"fact budget exceeded: {db.size()} given facts (more than max_facts={max_facts})",
+                         None, "raise the budget (evaluate(..., max_facts=N))", code="fact-budget")
+    warnings = Warnings()
     with _collector_paused():
         for stratum in program.strata:
-            _evaluate_stratum(program, stratum, db, provenance)
+            _evaluate_stratum(program, stratum, db, provenance, max_facts, warnings)
+    db.warnings.extend(warnings.found.values())
 
 
-def _evaluate_stratum(program: CompiledProgram, stratum: _Stratum, db: Database, provenance: bool) -> None:
+def _evaluate_stratum(
+    program: CompiledProgram, stratum: Stratum, db: Database, provenance: bool, max_facts: int,
+    warnings: Warnings,
+) -> None:
     clauses = program.clauses
+    db.growing = stratum.predicates
     for i in stratum.rules:
         head = clauses[i].head
         db.relation(head.predicate, head.arity)
-    base_plans = [_plan(i, clauses[i], _join_order(clauses[i], None), None, db) for i in stratum.rules]
+    base_plans = [build_plan(i, clauses[i], join_order(clauses[i], None), None, db, warnings) for i in stratum.rules]
     recursive: list[Plan] = []
     for i in stratum.rules:
         clause = clauses[i]
         for j, literal in enumerate(clause.body):
             if isinstance(literal, Atom) and literal.predicate in stratum.predicates:
-                recursive.append(_plan(i, clause, _join_order(clause, j), j, db))
-    pending: dict[str, dict[Row, tuple[Plan, Row] | None]] = {p: {} for p in stratum.predicates}
+                recursive.append(build_plan(i, clause, join_order(clause, j), j, db, warnings))
+    size = db.size()
 
-    def run_all(plans: list[Plan], delta: dict[str, list[Row]]) -> None:
+    def run_round(plans: list[Plan], delta: dict[str, list[Row]]) -> dict[str, list[Row]]:
+        nonlocal size
+        db.rank += 1
+        rank = db.rank
+        # The new facts of each head predicate, one list per plan that found
+        # some; a set of them only once a second plan has to be checked against them.
+        chunks: dict[str, list[list[Row]]] = {}
+        seen: dict[str, set[Row]] = {}
+        pending_count = 0
         for plan in plans:
-            rel = db.relations[plan.head_predicate]
-            known = rel.tuples
-            new = pending[plan.head_predicate]
-            emit = _emitter(plan, known, new, provenance)
-            _run_plan(plan, db, delta, emit)
-
-    def merge() -> dict[str, list[Row]]:
-        delta: dict[str, list[Row]] = {}
-        for predicate, facts in pending.items():
-            if not facts:
+            predicate = plan.head_predicate
+            known = db.relations[predicate].tuples
+            earlier = chunks.get(predicate)
+            if earlier is not None and predicate not in seen:
+                seen[predicate] = {f for chunk in earlier for f in chunk}
+            new = seen.get(predicate, _EMPTY)
+            budget = _Budget(max_facts, size + pending_count)
+            budget.plan, budget.known, budget.pending = plan, known, new
+            acc: list[Row] = []
+            _run_plan(plan, db, delta, acc, budget, warnings)
+            # In first-derived order, without a Python loop per candidate.
+            candidates = filterfalse(known.__contains__, dict.fromkeys(acc))
+            fresh = list(filterfalse(new.__contains__, candidates) if new else candidates)
+            if not fresh:
                 continue
-            # emit() only keeps facts absent from the relation, so all are new.
-            added = list(facts)
-            db.relations[predicate].extend_new(added)
+            pending_count += len(fresh)
+            if size + pending_count > max_facts:
+                raise_budget(plan.clause, max_facts, size + pending_count)
+            chunks.setdefault(predicate, []).append(fresh)
+            if predicate in seen:
+                seen[predicate].update(fresh)
             if provenance:
-                db.derivations.setdefault(predicate, {}).update(facts)  # type: ignore[arg-type]
-            delta[predicate] = added
-            pending[predicate] = {}
-        return delta
+                db.log_derivations(predicate, fresh, (plan, rank))
+        out: dict[str, list[Row]] = {}
+        for predicate, lists in chunks.items():
+            added = lists[0] if len(lists) == 1 else [f for chunk in lists for f in chunk]
+            db.relations[predicate].extend_new(added)
+            out[predicate] = added
+        size += pending_count
+        return out
 
-    run_all(base_plans, {})
-    delta = merge()
+    delta = run_round(base_plans, {})
+    # Indexes the first pass built on this stratum's relations but no
+    # recursive plan looks up would only be kept up to date for nothing.
+    needed = {(op.predicate, op.key_positions) for plan in recursive for op in plan.steps
+              if not op.delta and op.key is not None}
+    for predicate in stratum.predicates:
+        relation = db.relations[predicate] if predicate in db.relations else None
+        if relation is not None:
+            relation.indexes = {k: v for k, v in relation.indexes.items() if (predicate, k) in needed}
     while delta and recursive:
-        run_all([p for p in recursive if p.steps[0].predicate in delta], delta)
-        delta = merge()
-
-
-def unknown_predicate(name: str, known: Iterable[str], position: Position | None) -> SignReferenceError:
-    """The error for a query on a predicate nothing defines."""
-    return SignReferenceError(
-        f"unknown predicate '{name}': no fact or rule defines it",
-        position,
-        did_you_mean(name, set(known)),
-    )
-
-
-def ground_atoms(db: Database, atom: Atom) -> Iterator[tuple[Row, dict[str, Any]]]:
-    """The facts matching ``atom`` (constants and repeated variables) with bindings."""
-    rel = db.relations.get(atom.predicate)
-    if rel is None:
-        return
-    bound = [(i, a.value) for i, a in enumerate(atom.args) if isinstance(a, Const)]
-    if bound:
-        positions = tuple(i for i, _ in bound)
-        key = bound[0][1] if len(bound) == 1 else tuple(v for _, v in bound)
-        candidates: Iterable[Row] = rel.index(positions).get(key, ())
-    else:
-        candidates = rel.rows
-    for row in candidates:
-        binding: dict[str, Any] = {}
-        ok = True
-        for value, term in zip(row, atom.args, strict=True):
-            if isinstance(term, Var):
-                if term.name in binding and binding[term.name] != value:
-                    ok = False
-                    break
-                binding[term.name] = value
-        if ok:
-            yield row, binding
+        delta = run_round([p for p in recursive if p.steps[0].predicate in delta], delta)

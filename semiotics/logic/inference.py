@@ -13,16 +13,33 @@ from dataclasses import dataclass
 from importlib import resources
 from typing import TYPE_CHECKING, Any
 
-from semiotics.errors import SemioticsError, SignSyntaxError
+from semiotics.errors import LogicError, SemioticsError, SignSyntaxError
 from semiotics.grammar.parser import parse
-from semiotics.grammar.syntax import Atom, Clause, Comparison, Const, Negation, Text, Var, format_value
+from semiotics.grammar.syntax import (
+    Arithmetic,
+    Atom,
+    Clause,
+    Comparison,
+    Const,
+    Expr,
+    Minus,
+    Negation,
+    Text,
+    Var,
+    format_value,
+)
+from semiotics.logic.checks import assignment
 from semiotics.logic.datalog import (
+    DEFAULT_MAX_FACTS,
     Database,
     check_arities,
-    compare,
     compile_program,
+    derivation,
     evaluate_program,
+    extend,
     ground_atoms,
+    literal_order,
+    unify,
     unknown_predicate,
 )
 from semiotics.model.specs import Fact
@@ -31,7 +48,17 @@ from semiotics.positions import Position
 if TYPE_CHECKING:
     from semiotics.model import Model
 
-__all__ = ["evaluate", "Interpretation", "Proof", "WhyNot", "Reason", "prelude", "parse_atom", "undefined_predicates"]
+__all__ = [
+    "evaluate",
+    "Interpretation",
+    "Proof",
+    "WhyNot",
+    "Reason",
+    "prelude",
+    "parse_atom",
+    "undefined_predicates",
+    "DEFAULT_MAX_FACTS",
+]
 
 PRELUDE_NAME = "prelude.sign"
 
@@ -57,7 +84,7 @@ def parse_atom(text: str) -> Atom:
     source = source.rstrip(".").rstrip()
     program = parse(source + ".", "<query>")
     if len(program.statements) != 1 or not isinstance(program.statements[0], Clause) or program.statements[0].body:
-        raise SignSyntaxError(f"expected one atom such as p(a, ?x), not {text!r}")
+        raise SignSyntaxError(f"expected one atom such as p(a, ?x), not {text!r}", code="not-an-atom")
     return program.statements[0].head
 
 
@@ -149,13 +176,18 @@ class WhyNot:
 
 
 class Interpretation:
-    """The facts a model's rules entail, with their derivations."""
+    """The facts a model's rules entail, with their derivations.
+
+    ``warnings`` holds what evaluation noticed without failing (a division by
+    zero, once per rule literal), as errors with a ``code`` and a position.
+    """
 
     def __init__(self, model: Model | None, db: Database, rules: list[Clause], arities: dict[str, int]) -> None:
         self.model = model
         self.db = db
         self.rules = rules
         self.arities = arities
+        self.warnings: tuple[SemioticsError, ...] = tuple(db.warnings)
 
     def require_model(self) -> Model:
         """The model this interpretation is of (an error for one built from bare clauses)."""
@@ -183,11 +215,10 @@ class Interpretation:
             raise unknown_predicate(atom.predicate, self.arities, atom.position)
         arity = self.arities.get(atom.predicate)
         if arity is not None and arity != atom.arity:
-            from semiotics.errors import LogicError
-
             raise LogicError(
                 f"'{atom.predicate}' takes {arity} argument{'s' * (arity != 1)}, not {atom.arity}",
                 atom.position,
+                code="arity-mismatch",
             )
 
     def query(self, atom: Atom | str) -> list[dict[str, Any]]:
@@ -201,7 +232,7 @@ class Interpretation:
         if isinstance(atom, str):
             atom = parse_atom(atom)
         self._check_predicate(atom)
-        names = list(dict.fromkeys(atom.variables()))
+        names = list(dict.fromkeys(atom.named_variables()))
         seen: set[tuple[Any, ...]] = set()
         out: list[tuple[Any, ...]] = []
         for _, binding in ground_atoms(self.db, atom):
@@ -224,6 +255,7 @@ class Interpretation:
                 f"explain and whynot take a ground fact, not {atom} (it has variables)",
                 atom.position,
                 "query it first, then explain one of the answers",
+                code="not-ground",
             )
         return Fact(atom.predicate, tuple(a.value for a in atom.args if isinstance(a, Const)), atom.position)
 
@@ -239,32 +271,36 @@ class Interpretation:
         goal = self._ground(fact)
         if not self.db.holds(goal.predicate, goal.args):
             raise SemioticsError(f"{goal} does not hold, so it has no proof", goal.position,
-                                 "ask whynot for the reason")
+                                 "ask whynot for the reason", code="no-proof")
         memo: dict[tuple[str, tuple[Any, ...]], Proof] = {}
+        bindings: dict[tuple[str, tuple[Any, ...]], dict[str, Any]] = {}
         stack: list[tuple[str, tuple[Any, ...], bool]] = [(goal.predicate, goal.args, False)]
         while stack:
             predicate, args, expanded = stack.pop()
             key = (predicate, args)
             if key in memo:
                 continue
-            derivation = self.db.derivations.get(predicate, {}).get(args)
-            if derivation is None:
+            found = self.db.derivations.get(predicate, {}).get(args)
+            if found is None:
                 memo[key] = Proof(Fact(predicate, args), None, self.db.origins.get(key))
                 continue
-            plan, row = derivation
-            parts = plan.split(row)
-            body_keys = [(plan.clause.body[i].predicate, parts[i]) for i in sorted(parts)]  # type: ignore[union-attr]
+            plan, rank = found
+            binding = bindings.get(key)
+            if binding is None:
+                binding = bindings[key] = derivation(self.db, plan, args, rank)
+            body = plan.clause.body
+            body_keys = [(lit.predicate, _ground_args(lit, binding)) for lit in body if isinstance(lit, Atom)]
             if not expanded:
                 stack.append((predicate, args, True))
                 stack.extend((p, a, False) for p, a in body_keys if (p, a) not in memo)
                 continue
             children: list[Proof] = []
-            for i, literal in enumerate(plan.clause.body):
+            for literal in body:
                 if isinstance(literal, Atom):
-                    children.append(memo[(literal.predicate, parts[i])])
+                    children.append(memo[(literal.predicate, _ground_args(literal, binding))])
                 else:
                     children.append(Proof(Fact("check", ()), None, literal.position,
-                                          note=_note(literal, plan.variables, row)))
+                                          note=_note(literal, binding)))
             memo[key] = Proof(Fact(predicate, args), plan.clause, plan.clause.position, tuple(children))
         return memo[(goal.predicate, goal.args)]
 
@@ -277,7 +313,7 @@ class Interpretation:
         for rule in self.rules:
             if rule.head.predicate != goal.predicate or rule.head.arity != len(goal.args):
                 continue
-            binding = _unify(rule.head, goal.args)
+            binding = unify(rule.head, goal.args)
             if binding is None:
                 reasons.append(Reason(rule, str(rule.head), f"the head does not match {goal}"))
                 continue
@@ -287,8 +323,9 @@ class Interpretation:
         return WhyNot(goal, False, tuple(reasons), is_fact_predicate)
 
     def _first_failure(self, rule: Clause, binding: dict[str, Any]) -> tuple[str, str]:
-        """Search the body left to right; report the literal where the deepest
-        partial match stops."""
+        """Search the body in evaluation order; report the literal where the
+        deepest partial match stops."""
+        order = literal_order(rule, binding, eager=False)
         best = (-1, binding)
         stack: list[tuple[int, dict[str, Any]]] = [(0, binding)]
         explored = 0
@@ -297,15 +334,14 @@ class Interpretation:
             explored += 1
             if depth > best[0]:
                 best = (depth, current)
-            if depth == len(rule.body):
+            if depth == len(order):
                 break
-            literal = rule.body[depth]
-            for extended in self.extend(literal, current):
+            for extended in self.extend(rule.body[order[depth]], current):
                 stack.append((depth + 1, extended))
         depth, current = best
-        if depth >= len(rule.body):  # pragma: no cover - the fact would hold
+        if depth >= len(order):  # pragma: no cover - the fact would hold
             return (str(rule.head), "every literal holds")
-        literal = rule.body[depth]
+        literal = rule.body[order[depth]]
         text = _substitute(literal, current)
         if isinstance(literal, Atom):
             return (text, f"no fact matches {text}")
@@ -314,29 +350,36 @@ class Interpretation:
         return (text, "the comparison is false")
 
     def extend(self, literal: Atom | Negation | Comparison, binding: dict[str, Any]) -> Iterator[dict[str, Any]]:
-        """Every extension of ``binding`` (variable name -> value) that makes ``literal`` true here."""
-        if isinstance(literal, Atom):
-            ground = _bind_atom(literal, binding)
-            for _, found in ground_atoms(self.db, ground):
-                yield {**binding, **found}
-        elif isinstance(literal, Negation):
-            ground = _bind_atom(literal.atom, binding)
-            if ground.variables() or not self.db.holds(ground.predicate, tuple(a.value for a in ground.args)):  # type: ignore[union-attr]
-                yield binding
-        else:
-            left = _value(literal.left, binding)
-            right = _value(literal.right, binding)
-            if left is not _UNBOUND and right is not _UNBOUND and compare(literal.op, left, right):
-                yield binding
+        """Every extension of ``binding`` (variable name -> value) that makes
+        ``literal`` true here: an atom's matches; a negation when no fact
+        matches it (its unbound variables are existential); a comparison
+        whose variables are bound, or an equality that binds its variable."""
+        return extend(self.db, literal, binding)
 
 
-_UNBOUND = object()
+def _ground_args(atom: Atom, binding: dict[str, Any]) -> tuple[Any, ...]:
+    return tuple(binding[a.name] if isinstance(a, Var) else a.value for a in atom.args)
 
 
-def _value(term: Var | Const, binding: dict[str, Any]) -> Any:
-    if isinstance(term, Const):
-        return term.value
-    return binding.get(term.name, _UNBOUND)
+def _show_expr(expr: Expr, binding: dict[str, Any]) -> str:
+    """An expression with the bound variables replaced by their values."""
+    if isinstance(expr, Var):
+        return format_value(binding[expr.name]) if expr.name in binding else str(expr)
+    if isinstance(expr, Const):
+        return str(expr)
+    if isinstance(expr, Minus):
+        return str(Minus(_constant_of(expr.operand, binding)))
+    return str(Arithmetic(expr.op, _constant_of(expr.left, binding), _constant_of(expr.right, binding)))
+
+
+def _constant_of(expr: Expr, binding: dict[str, Any]) -> Expr:
+    if isinstance(expr, Var):
+        return Const(binding[expr.name]) if expr.name in binding else expr
+    if isinstance(expr, Minus):
+        return Minus(_constant_of(expr.operand, binding))
+    if isinstance(expr, Arithmetic):
+        return Arithmetic(expr.op, _constant_of(expr.left, binding), _constant_of(expr.right, binding))
+    return expr
 
 
 def _bind_atom(atom: Atom, binding: dict[str, Any]) -> Atom:
@@ -349,32 +392,25 @@ def _substitute(literal: Atom | Negation | Comparison, binding: dict[str, Any]) 
         return str(_bind_atom(literal, binding))
     if isinstance(literal, Negation):
         return f"not {_bind_atom(literal.atom, binding)}"
-
-    def show(term: Var | Const) -> str:
-        value = _value(term, binding)
-        return str(term) if value is _UNBOUND else format_value(value)
-
-    return f"{show(literal.left)} {literal.op} {show(literal.right)}"
+    return f"{_show_expr(literal.left, binding)} {literal.op} {_show_expr(literal.right, binding)}"
 
 
-def _unify(head: Atom, args: tuple[Any, ...]) -> dict[str, Any] | None:
-    binding: dict[str, Any] = {}
-    for term, value in zip(head.args, args, strict=True):
-        if isinstance(term, Const):
-            if term.value != value:
-                return None
-        elif term.name in binding and binding[term.name] != value:
-            return None
-        else:
-            binding[term.name] = value
-    return binding
-
-
-def _note(literal: Negation | Comparison, variables: dict[str, int], row: tuple[Any, ...]) -> str:
-    binding = {name: row[i] for name, i in variables.items()}
+def _note(literal: Negation | Comparison, binding: dict[str, Any]) -> str:
     text = _substitute(literal, binding)
     if isinstance(literal, Negation):
         return f"{text}  holds: no such fact"
+    arithmetic = any(isinstance(side, (Arithmetic, Minus)) for side in (literal.left, literal.right))
+    if literal.op == "=" and arithmetic:
+        # The step that computed a value: show the expression and its value.
+        unbound = {n: v for n, v in binding.items()}
+        for side in (literal.left, literal.right):
+            if isinstance(side, Var):
+                unbound.pop(side.name, None)
+        found = assignment(literal, unbound)
+        if found is not None:
+            var, side_index = found
+            expr = literal.right if side_index == 0 else literal.left
+            return f"{var} = {_show_expr(expr, binding)} = {format_value(binding[var.name])}  computed"
     return f"{text}  holds"
 
 
@@ -402,7 +438,7 @@ def _fact_of(clause: Clause) -> Fact:
 
 
 def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), facts: tuple[Fact, ...] = (),
-             provenance: bool = True, use_prelude: bool = True) -> Interpretation:
+             provenance: bool = True, use_prelude: bool = True, max_facts: int = DEFAULT_MAX_FACTS) -> Interpretation:
     """Evaluate the prelude and the model's rules over the model's facts.
 
     Parameters
@@ -415,11 +451,18 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
         Keep each derived fact's first derivation, for :meth:`Interpretation.explain`.
     use_prelude
         Include the framework's prelude rules.
+    max_facts
+        The fact budget: how many facts (given and derived) evaluation may
+        hold before it stops with a ``fact-budget`` error (a recursive rule
+        with arithmetic can derive facts without end).
 
     Raises
     ------
     LogicError
-        For unsafe rules, negation through recursion, or a predicate with two arities.
+        For unsafe rules, negation through recursion, a predicate with two
+        arities, or more facts than ``max_facts``; ``error.code`` says which.
+    ConfigurationError
+        For a ``max_facts`` that is not a positive integer.
 
     Examples
     --------
@@ -448,7 +491,6 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
     arities = check_arities(rules, ((f.predicate, len(f.args), f.position) for f in all_facts), queries)
     program = compile_program(rules)
     db = Database()
-    for fact in all_facts:
-        db.add_fact(fact.predicate, fact.args, fact.position)
-    evaluate_program(program, db, provenance)
+    db.add_facts((f.predicate, f.args, f.position) for f in all_facts)
+    evaluate_program(program, db, provenance, max_facts)
     return Interpretation(model, db, program.clauses, arities)

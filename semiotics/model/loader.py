@@ -30,6 +30,7 @@ from semiotics.grammar.syntax import (
     SensorList,
     SignDecl,
     Statement,
+    Var,
 )
 from semiotics.model.settings import (
     did_you_mean,
@@ -350,9 +351,10 @@ def _check_clause(clause: Clause, errors: list[SemioticsError]) -> None:
         if names:
             errors.append(
                 LogicError(
-                    f"a fact cannot have variables: '?{names[0]}' in {clause.head}",
+                    f"a fact cannot have variables: '{next(a for a in clause.head.args if isinstance(a, Var))}' in {clause.head}",
                     clause.head.position,
                     "write a constant, or give the clause a body that binds it",
+                    code="fact-with-variables",
                 )
             )
 

@@ -1,0 +1,282 @@
+"""What makes a program evaluable: arities, safe variables, stratified negation.
+
+Every error here is a :class:`~semiotics.errors.LogicError` with a stable
+``code``: ``arity-mismatch``, ``unbound-head-variable``, ``unsafe-comparison``,
+``unsafe-negation`` and ``cyclic-negation``.
+
+A variable is *bound* by a positive body atom, or by ``?v = EXPR`` (either
+way round) once every variable of EXPR is bound. A variable that occurs in
+one negated atom and nowhere else in the rule is *local* to it: ``not r(?x, ?y)``
+then means "there is no ``?y`` with ``r(?x, ?y)``" (``_`` is always local).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import networkx as nx
+
+from semiotics.errors import LogicError, SemioticsError
+from semiotics.grammar.syntax import (
+    Arithmetic,
+    Atom,
+    Clause,
+    Comparison,
+    Minus,
+    Negation,
+    Var,
+    expression_variables,
+)
+from semiotics.positions import Position
+
+__all__ = [
+    "check_arities",
+    "check_safety",
+    "bound_by_equalities",
+    "assignment",
+    "local_variables",
+    "stratify",
+    "Stratum",
+]
+
+
+def _raise_collected(errors: list[SemioticsError]) -> None:
+    from semiotics.model.loader import raise_collected
+
+    raise_collected(errors)
+
+
+def check_arities(
+    clauses: Iterable[Clause], facts: Iterable[tuple[str, int, Position | None]], queries: Iterable[Atom]
+) -> dict[str, int]:
+    """Each predicate's arity; an error where one is used with two.
+
+    Raises
+    ------
+    LogicError
+        (``arity-mismatch``) At each use with another arity than the first one seen.
+    """
+    arities: dict[str, tuple[int, Position | None]] = {}
+    errors: list[SemioticsError] = []
+
+    def see(name: str, arity: int, pos: Position | None) -> None:
+        first = arities.get(name)
+        if first is None:
+            arities[name] = (arity, pos)
+        elif first[0] != arity:
+            errors.append(LogicError(
+                f"predicate '{name}' is used with {arity} argument{'s' * (arity != 1)} here "
+                f"and {first[0]} at {first[1] or 'an earlier use'}",
+                pos,
+                "a predicate has one arity; rename one of them",
+                code="arity-mismatch",
+            ))
+
+    for name, arity, pos in facts:
+        see(name, arity, pos)
+    for clause in clauses:
+        see(clause.head.predicate, clause.head.arity, clause.head.position)
+        for literal in clause.body:
+            atom = literal.atom if isinstance(literal, Negation) else literal
+            if isinstance(atom, Atom):
+                see(atom.predicate, atom.arity, atom.position)
+    for atom in queries:
+        see(atom.predicate, atom.arity, atom.position)
+    if errors:
+        _raise_collected(errors)
+    return {name: arity for name, (arity, _) in arities.items()}
+
+
+def assignment(literal: Comparison, bound: set[str] | dict[str, Any]) -> tuple[Var, int] | None:
+    """For ``?v = EXPR`` (or ``EXPR = ?v``) with ``?v`` unbound and EXPR's
+    variables bound: the variable and the side (0 left, 1 right) it is on."""
+    if literal.op != "=":
+        return None
+    for side, (this, other) in enumerate(((literal.left, literal.right), (literal.right, literal.left))):
+        if isinstance(this, Var) and this.name not in bound:
+            if all(n in bound for n in expression_variables(other)):
+                return (this, side)
+    return None
+
+
+def bound_by_equalities(body: tuple[object, ...], bound: set[str]) -> set[str]:
+    """``bound`` plus every variable an equality binds, to a fixpoint."""
+    out = set(bound)
+    changed = True
+    while changed:
+        changed = False
+        for literal in body:
+            if isinstance(literal, Comparison):
+                found = assignment(literal, out)
+                if found is not None:
+                    out.add(found[0].name)
+                    changed = True
+    return out
+
+
+def local_variables(clause: Clause, index: int) -> set[str]:
+    """The variables of the negated atom ``clause.body[index]`` that occur
+    nowhere else in the clause (existential inside the negation)."""
+    literal = clause.body[index]
+    assert isinstance(literal, Negation)
+    elsewhere: set[str] = set(clause.head.variables())
+    for j, other in enumerate(clause.body):
+        if j == index:
+            continue
+        if isinstance(other, Atom):
+            elsewhere.update(other.variables())
+        elif isinstance(other, Negation):
+            elsewhere.update(other.atom.variables())
+        else:
+            elsewhere.update(other.variables())
+    return set(literal.atom.variables()) - elsewhere
+
+
+def check_safety(clause: Clause, errors: list[SemioticsError]) -> None:
+    """Append an error for each variable of ``clause`` that nothing binds."""
+    positive: set[str] = set()
+    for literal in clause.body:
+        if isinstance(literal, Atom):
+            positive.update(literal.variables())
+    bound = bound_by_equalities(clause.body, positive)
+    for term in clause.head.args:
+        if isinstance(term, Var) and term.name not in bound:
+            errors.append(LogicError(
+                f"unsafe rule: head variable '{term}' is not bound by a positive atom of the body"
+                + (" or an equality" if any(isinstance(lit, Comparison) for lit in clause.body) else ""),
+                term.position or clause.position,
+                f"add an atom that binds {term}, e.g. sign({term})" if not term.is_anonymous
+                else "a head cannot hold '_': write a variable that the body binds",
+                code="unbound-head-variable",
+            ))
+    for literal in clause.body:
+        if isinstance(literal, Comparison):
+            reported: set[str] = set()
+            for term in _vars_of_comparison(literal):
+                if term.name not in bound and term.name not in reported:
+                    reported.add(term.name)
+                    errors.append(LogicError(
+                        f"unsafe rule: variable '{term}' is used only in a comparison",
+                        term.position or literal.position,
+                        f"bind {term} with a positive atom of the body, or with {term} = EXPR "
+                        "where EXPR's variables are bound",
+                        code="unsafe-comparison",
+                    ))
+    _check_negations(clause, bound, errors)
+
+
+def _vars_of_comparison(literal: Comparison) -> list[Var]:
+    found: list[Var] = []
+    stack: list[object] = [literal.right, literal.left]
+    while stack:
+        e = stack.pop()
+        if isinstance(e, Var):
+            found.append(e)
+        elif isinstance(e, Arithmetic):
+            stack.extend((e.right, e.left))
+        elif isinstance(e, Minus):
+            stack.append(e.operand)
+    return found
+
+
+def _check_negations(clause: Clause, bound: set[str], errors: list[SemioticsError]) -> None:
+    """A variable under 'not' is bound, local to its atom, or an error when it
+    occurs under two negations and nowhere that binds it."""
+    first_negation: dict[str, int] = {}
+    for i, literal in enumerate(clause.body):
+        if not isinstance(literal, Negation):
+            continue
+        local = local_variables(clause, i)
+        reported: set[str] = set()
+        for term in literal.atom.args:
+            if not isinstance(term, Var) or term.name in bound or term.name in local:
+                continue
+            if term.name in reported:
+                continue
+            reported.add(term.name)
+            if term.name in first_negation:
+                other = clause.body[first_negation[term.name]]
+                errors.append(LogicError(
+                    f"unsafe rule: variable '{term}' is shared by two negated atoms ({other} and {literal}) "
+                    "and bound by no positive atom",
+                    term.position or literal.position,
+                    f"a variable that occurs in one negated atom only means 'there is none'; bind {term} "
+                    "with a positive atom, or rename it in one of the two",
+                    code="unsafe-negation",
+                ))
+            else:
+                first_negation[term.name] = i
+
+
+@dataclass(frozen=True)
+class Stratum:
+    """Predicates defined together (one strongly connected component) and their rules."""
+
+    predicates: frozenset[str]
+    rules: tuple[int, ...]
+
+
+def stratify(clauses: list[Clause]) -> list[Stratum]:
+    """The strata of the rules, in evaluation order.
+
+    Raises
+    ------
+    LogicError
+        (``cyclic-negation``) When a predicate depends on its own negation.
+    """
+    graph = nx.DiGraph()
+    negative: dict[tuple[str, str], Clause] = {}
+    for clause in clauses:
+        head = clause.head.predicate
+        graph.add_node(head)
+        for literal in clause.body:
+            if isinstance(literal, Atom):
+                graph.add_edge(literal.predicate, head)
+            elif isinstance(literal, Negation):
+                graph.add_edge(literal.atom.predicate, head)
+                negative.setdefault((literal.atom.predicate, head), clause)
+    condensed = nx.condensation(graph)
+    members = condensed.graph["mapping"]
+    for (body, head), clause in negative.items():
+        if members[body] == members[head]:
+            _raise_cycle(clauses, graph, members, clause, body, head)
+    by_head: dict[str, list[int]] = {}
+    for i, clause in enumerate(clauses):
+        by_head.setdefault(clause.head.predicate, []).append(i)
+    strata: list[Stratum] = []
+    for component in nx.topological_sort(condensed):
+        predicates = frozenset(condensed.nodes[component]["members"])
+        rules = tuple(i for p in sorted(predicates) for i in by_head.get(p, []))
+        if rules:
+            strata.append(Stratum(predicates, tuple(sorted(rules))))
+    return strata
+
+
+def _raise_cycle(
+    clauses: list[Clause], graph: nx.DiGraph, members: dict[str, int], clause: Clause, body: str, head: str
+) -> None:
+    component = {n for n, c in members.items() if c == members[body]}
+    try:
+        path = nx.shortest_path(graph.subgraph(component), head, body)
+    except nx.NetworkXNoPath:  # pragma: no cover - same component implies a path
+        path = [head]
+    cycle = [body, *path]
+    places = [
+        f"  {c.head.predicate} at {c.position}" for c in clauses
+        if c.head.predicate in component and c.position is not None
+    ]
+    if body == head:
+        message = f"negation through recursion: '{head}' depends on 'not {body}' (itself)"
+    else:
+        message = (f"negation through recursion: '{head}' depends on 'not {body}', and "
+                   f"'{body}' depends on '{head}' (cycle {' -> '.join(cycle)})")
+    position = next((lit.position for lit in clause.body
+                     if isinstance(lit, Negation) and lit.atom.predicate == body), None)
+    raise LogicError(
+        message,
+        position or clause.position,
+        "the rules of the cycle:\n" + "\n".join(places),
+        code="cyclic-negation",
+    )
