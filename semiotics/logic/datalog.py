@@ -73,7 +73,7 @@ class _Budget:
         self.cap = max_facts - used
         self.plan: Plan | None = None
         self.known: set[Row] = set()
-        self.pending: dict[Row, Any] = {}
+        self.pending: set[Row] | frozenset[Row] = frozenset()
 
     def over(self, acc: list[Row]) -> None:
         """Called when ``acc`` holds more candidates than the slack: count exactly."""

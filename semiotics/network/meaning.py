@@ -32,6 +32,7 @@ import numpy as np
 
 from semiotics.errors import ConfigurationError, LogicError, SemioticsError
 from semiotics.grammar.syntax import Atom, Clause, Const, Negation, Var
+from semiotics.logic.checks import assignment
 from semiotics.model.specs import Fact, Sign, WorldSpec
 from semiotics.network.actions import Actions, agent_actions
 from semiotics.network.mapping import Axis, alphabet
@@ -286,8 +287,14 @@ def _next_literal(body: tuple[Any, ...], binding: dict[str, Any], relations: dic
     for i, literal in enumerate(body):
         if isinstance(literal, Atom):
             return i
-        names = literal.atom.variables() if isinstance(literal, Negation) else [
-            t.name for t in (getattr(literal, "left", None), getattr(literal, "right", None)) if isinstance(t, Var)]
+        if isinstance(literal, Negation):
+            names = literal.atom.variables()
+        else:
+            # A comparison's variables may sit inside expressions; '?v = EXPR'
+            # is ready once EXPR's are bound (it binds ?v).
+            names = literal.variables()
+            if assignment(literal, binding) is not None:
+                return i
         if all(name in binding for name in names):
             return i
     return 0  # unsafe rules are refused before evaluation; keep the order
