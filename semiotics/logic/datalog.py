@@ -75,6 +75,11 @@ class _Budget:
         self.known: set[Row] = set()
         self.pending: set[Row] | frozenset[Row] = frozenset()
 
+    def reset(self, used: int, plan: Plan, known: set[Row], pending: set[Row] | frozenset[Row]) -> None:
+        """Start a plan's run in a round with ``used`` facts so far."""
+        self.used, self.cap = used, self.max_facts - used
+        self.plan, self.known, self.pending = plan, known, pending
+
     def over(self, acc: list[Row]) -> None:
         """Called when ``acc`` holds more candidates than the slack: count exactly."""
         known, pending = self.known, self.pending
@@ -100,15 +105,21 @@ def raise_budget(clause: Clause, max_facts: int, reached: int) -> None:
 
 def _run_plan(
     plan: Plan, db: Database, delta: dict[str, list[Row]], acc: list[Row], budget: _Budget,
-    warnings: Warnings,
+    warnings: Warnings, cache: dict[int, Callable[[Row], None]] | None = None,
 ) -> None:
-    """Enumerate the rows of a plan; add each head fact to ``acc``."""
+    """Enumerate the rows of a plan; add each head fact to ``acc``.
+
+    With ``cache`` (kept by the caller with the same ``acc`` and ``budget``
+    objects from round to round), the operations after the delta step are
+    built once: only the delta step reads the round's new facts.
+    """
     for f in plan.filters_after[0]:
         if not f.test(()):
             return
     ops = plan.ops
     head = plan.head
     n = len(ops)
+    delta_level = next((k for k, op in enumerate(ops) if isinstance(op, Step) and op.delta), n)
 
     def checked(level: int) -> Callable[[Row], bool] | None:
         """The test of the row after op ``level``: repeated variables, then filters."""
@@ -134,6 +145,14 @@ def _run_plan(
         return check
 
     def make(level: int) -> Callable[[Row], None]:
+        if cache is None or level <= delta_level:
+            return build(level)
+        found = cache.get(level)
+        if found is None:
+            found = cache[level] = build(level)
+        return found
+
+    def build(level: int) -> Callable[[Row], None]:
         if level == n:  # after an assignment, or a plan with no operations
             def emit(row: Row) -> None:
                 acc.append(head(row))
@@ -496,6 +515,10 @@ def _evaluate_stratum(
                 recursive.append(build_plan(i, clause, join_order(clause, j), j, db, warnings))
     size = db.size()
 
+    # Per plan, kept from round to round: its candidates list, its budget and
+    # the operations built once (see _run_plan).
+    runners: dict[int, tuple[list[Row], _Budget, dict[int, Callable[[Row], None]]]] = {}
+
     def run_round(plans: list[Plan], delta: dict[str, list[Row]]) -> dict[str, list[Row]]:
         nonlocal size
         db.rank += 1
@@ -512,10 +535,13 @@ def _evaluate_stratum(
             if earlier is not None and predicate not in seen:
                 seen[predicate] = {f for chunk in earlier for f in chunk}
             new = seen.get(predicate, _EMPTY)
-            budget = _Budget(max_facts, size + pending_count)
-            budget.plan, budget.known, budget.pending = plan, known, new
-            acc: list[Row] = []
-            _run_plan(plan, db, delta, acc, budget, warnings)
+            state = runners.get(id(plan))
+            if state is None:
+                state = runners[id(plan)] = ([], _Budget(max_facts, 0), {})
+            acc, budget, cache = state
+            acc.clear()
+            budget.reset(size + pending_count, plan, known, new)
+            _run_plan(plan, db, delta, acc, budget, warnings, cache)
             # In first-derived order, without a Python loop per candidate.
             candidates = filterfalse(known.__contains__, dict.fromkeys(acc))
             fresh = list(filterfalse(new.__contains__, candidates) if new else candidates)
