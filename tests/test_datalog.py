@@ -319,7 +319,8 @@ def arithmetic_programs(draw):
         f"dist(?y, ?n) :- dist(?x, ?m), edge(?x, ?y), ?n = ?m + 1, ?n <= {bound}. "
         f"reach(?y) :- edge(_, ?y). "
         f"far(?x, ?d) :- dist(?x, ?d), ?d * 2 > {bound} - ?x % 3. "
-        f"mod(?x, ?w) :- edge(?x, ?y), ?w = ?y {op1} {k1}, ?w {op3} {k3} {cmp2} 1, ?w != {k2}."
+        f"mod(?x, ?w) :- edge(?x, ?y), ?w = ?y {op1} {k1}, ?w {op3} {k3} {cmp2} 1, ?w != {k2}. "
+        f"mod1(?x, ?w) :- edge(?x, ?y), ?w = ?x {op2} ?y, ?w {op3} {k3} {cmp2} {k1}."
     )
     second = "".join(f"lonely{k}(?x) :- node(?x), {neg}.  " for k, neg in enumerate(NEGATIONS))
     second += "gap(?x, ?y) :- node(?x), node(?y), ?y = ?x + 2, not reach(?y)."
@@ -337,7 +338,7 @@ def test_random_programs_with_arithmetic_anonymous_and_local_variables_match_bru
     facts = [("edge", e) for e in graph] + [("node", (i,)) for i in range(8)] + [("tri", t) for t in triples]
     expected, result = run_both(facts, strata)
     lonely = [f"lonely{k}" for k in range(len(NEGATIONS))]
-    for predicate in ("step", "dist", "reach", "far", "mod", "gap", *lonely):
+    for predicate in ("step", "dist", "reach", "far", "mod", "mod1", "gap", *lonely):
         assert result.facts(predicate) == expected.get(predicate, set()), predicate
 
 

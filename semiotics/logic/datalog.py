@@ -36,7 +36,16 @@ from semiotics.errors import ConfigurationError, LogicError, SemioticsError
 from semiotics.grammar.syntax import Atom, Clause, Comparison
 from semiotics.logic.arithmetic import COMPARISONS, compare
 from semiotics.logic.checks import Stratum, check_arities, check_safety, stratify
-from semiotics.logic.plans import Assign, Plan, Step, Warnings, build_plan, join_order, value_test
+from semiotics.logic.plans import (
+    Assign,
+    Plan,
+    Step,
+    Warnings,
+    build_plan,
+    join_order,
+    value_test,
+    value_test_parts,
+)
 from semiotics.logic.proofs import derivation, extend, ground_atoms, literal_order, unify, unknown_predicate
 from semiotics.logic.relations import Database, Key, Relation, Row, index_rows
 
@@ -206,7 +215,7 @@ def _run_plan(
             assert isinstance(op, Assign)
             tests = _value_tests(plan, k, warnings)
             if tests is not None:
-                stages.append((False, _extender(op, plan, warnings, tests)))
+                stages.append((False, _extender(op, plan, warnings, tests, _inlined_test(plan, k))))
                 continue
             stages.append((False, _extender(op, plan, warnings)))
             check = checked(k)
@@ -351,17 +360,56 @@ def _value_tests(plan: Plan, level: int, warnings: Warnings) -> tuple[Callable[[
     return tuple(tests)
 
 
+def _inlined_test(plan: Plan, level: int) -> tuple[int, tuple[Any, ...]] | None:
+    """The one check after assignment ``level``, as (literal, parts) when it
+    has the shape ``?v OP' c OP k`` (see ``value_test_parts``)."""
+    filters = plan.filters_after[level + 1]
+    if len(filters) != 1:
+        return None
+    literal = plan.clause.body[filters[0].literal]
+    name = next(n for n, i in plan.variables.items() if i == _offset(plan.ops, level))
+    parts = value_test_parts(literal, name) if isinstance(literal, Comparison) else None
+    return None if parts is None else (filters[0].literal, parts)
+
+
 def _noting(plan: Plan, literal: int, warnings: Warnings) -> Callable[[], None]:
     return lambda: warnings.division_by_zero(plan.rule, plan.clause, literal)
 
 
 def _extender(
-    op: Assign, plan: Plan, warnings: Warnings, tests: tuple[Callable[[Any], bool], ...] = ()
+    op: Assign, plan: Plan, warnings: Warnings, tests: tuple[Callable[[Any], bool], ...] = (),
+    inlined: tuple[int, tuple[Any, ...]] | None = None,
 ) -> Callable[[Row], Row | None]:
     """row -> row plus the assigned value, or None where there is no value
-    (or, with ``tests``, where the value fails one)."""
+    (or, with ``tests``, where the value fails one; ``inlined``: the one test,
+    computed here without a call)."""
     value = op.value
     rule, clause, literal = plan.rule, plan.clause, op.literal
+    if op.simple is not None and inlined is not None:
+        fn, i, second, second_is_var = op.simple
+        test_literal, (relation, fn2, c, k) = inlined
+
+        def fused_test(row: Row) -> Row | None:
+            a = row[i]
+            b = row[second] if second_is_var else second
+            ta, tb = type(a), type(b)
+            if (ta is int or ta is float) and (tb is int or tb is float):
+                try:
+                    v = fn(a, b)
+                except ZeroDivisionError:
+                    warnings.division_by_zero(rule, clause, literal)
+                    return None
+                except ArithmeticError:
+                    return None
+                try:
+                    if relation(fn2(v, c), k):
+                        return row + (v,)
+                except ZeroDivisionError:
+                    warnings.division_by_zero(rule, clause, test_literal)
+                except (ArithmeticError, TypeError):
+                    pass
+            return None
+        return fused_test
     if op.simple is not None:
         fn, i, second, second_is_var = op.simple
 

@@ -33,6 +33,7 @@ __all__ = [
     "join_order",
     "comparison_test",
     "value_test",
+    "value_test_parts",
 ]
 
 
@@ -236,10 +237,10 @@ def value_test(literal: Comparison, name: str, on_zero: Callable[[], None]) -> C
             except TypeError:
                 return False
         return plain
-    simple = simple_operation(left, {name: 0})
-    if simple is None or simple[3] or not isinstance(left, Arithmetic) or not isinstance(left.left, Var):
+    parts = value_test_parts(literal, name)
+    if parts is None:
         return None
-    fn, _, c, _ = simple
+    _, fn, c, _ = parts
 
     def computed(v: Any) -> bool:
         if type(v) is not int and type(v) is not float:
@@ -252,6 +253,19 @@ def value_test(literal: Comparison, name: str, on_zero: Callable[[], None]) -> C
             pass
         return False
     return computed
+
+
+def value_test_parts(
+    literal: Comparison, name: str
+) -> tuple[Callable[[Any, Any], bool], Callable[[Any, Any], Any], Any, Any] | None:
+    """For ``?v OP' c OP k``: (OP, OP', c, k), for a step to inline; else None."""
+    left, right = literal.left, literal.right
+    if not isinstance(right, Const) or not isinstance(left, Arithmetic) or not isinstance(left.left, Var):
+        return None
+    simple = simple_operation(left, {name: 0})
+    if simple is None or simple[3] or left.left.name != name:
+        return None
+    return (_RELATIONS[literal.op], simple[0], simple[2], right.value)
 
 
 _RELATIONS: dict[str, Callable[[Any, Any], bool]] = {"=": operator.eq, "!=": operator.ne, **COMPARISONS}
