@@ -22,12 +22,10 @@ are well-founded and cost nothing during evaluation.
 from __future__ import annotations
 
 import bisect
-import contextlib
 import functools
-import gc
 import operator
 from collections import defaultdict
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from itertools import filterfalse
 from typing import Any
@@ -47,7 +45,7 @@ from semiotics.logic.plans import (
     value_test_parts,
 )
 from semiotics.logic.proofs import derivation, extend, ground_atoms, literal_order, unify, unknown_predicate
-from semiotics.logic.relations import Database, Key, Relation, Row, index_rows
+from semiotics.logic.relations import Database, Key, Relation, Row, collector_paused, index_rows
 
 __all__ = [
     "Relation",
@@ -498,28 +496,6 @@ def compile_program(clauses: Iterable[Clause]) -> CompiledProgram:
     return CompiledProgram(rules, stratify(rules))
 
 
-@contextlib.contextmanager
-def _collector_paused() -> Iterator[None]:
-    """Pause the cyclic garbage collector while building large fact sets.
-
-    Evaluation allocates one tuple per fact and keeps them all; the collector
-    would rescan that growing heap again and again (it doubled the run time of
-    the benchmark with provenance). Nothing made here forms reference cycles
-    that need collecting during the run.
-    """
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            # The facts built here survive; hand them to the oldest generation
-            # directly rather than letting the next young collection scan them.
-            gc.freeze()
-            gc.unfreeze()
-            gc.enable()
-
-
 def evaluate_program(
     program: CompiledProgram, db: Database, provenance: bool = True, max_facts: int = DEFAULT_MAX_FACTS
 ) -> None:
@@ -539,7 +515,7 @@ def evaluate_program(
         raise LogicError(f"fact budget exceeded: {db.size()} given facts (more than max_facts={max_facts})",
                          None, "raise the budget (evaluate(..., max_facts=N))", code="fact-budget")
     warnings = Warnings()
-    with _collector_paused():
+    with collector_paused():
         for stratum in program.strata:
             _evaluate_stratum(program, stratum, db, provenance, max_facts, warnings)
     db.warnings.extend(warnings.found.values())

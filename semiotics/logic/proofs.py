@@ -158,6 +158,11 @@ def ground_atoms(db: Database, atom: Atom) -> Iterator[tuple[Row, dict[str, Any]
     if rel is None:
         return
     bound = [(i, a.value) for i, a in enumerate(atom.args) if isinstance(a, Const)]
+    if len(bound) == len(atom.args):  # a ground atom: a membership test, no index
+        row = tuple(v for _, v in bound)
+        if row in rel.tuples:
+            yield row, {}
+        return
     if bound:
         positions = tuple(i for i, _ in bound)
         key = bound[0][1] if len(bound) == 1 else tuple(v for _, v in bound)

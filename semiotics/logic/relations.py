@@ -7,18 +7,42 @@ and kept up to date; a sorted column answers orderings as ranges.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import operator
 from collections import defaultdict
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from typing import Any
 
 from semiotics.errors import SemioticsError
 from semiotics.positions import Position
 
-__all__ = ["Relation", "Database", "Row", "Key", "index_rows"]
+__all__ = ["Relation", "Database", "Row", "Key", "index_rows", "collector_paused"]
 
 Row = tuple[Any, ...]
 Key = Any
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """Pause the cyclic garbage collector while building large fact sets.
+
+    Evaluation allocates one tuple per fact and keeps them all; the collector
+    would rescan that growing heap again and again (it doubled the run time of
+    the benchmark with provenance). Nothing made here forms reference cycles
+    that need collecting during the run.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            # The facts built here survive; hand them to the oldest generation
+            # directly rather than letting the next young collection scan them.
+            gc.freeze()
+            gc.unfreeze()
+            gc.enable()
 
 
 class Relation:
@@ -69,7 +93,8 @@ class Relation:
         found = self.indexes.get(positions)
         if found is None:
             found = self.indexes[positions] = defaultdict(list)
-            index_rows(found, positions, self.rows)
+            with collector_paused():  # after evaluation too (explain, whynot, queries)
+                index_rows(found, positions, self.rows)
         return found
 
 
@@ -106,8 +131,9 @@ class Database:
     def derivations(self) -> dict[str, dict[Row, tuple[Any, int]]]:
         """``derivations[p][args] = (plan, rank)`` for every derived fact, in derivation order."""
         if self._logged < len(self._log):
-            for predicate, facts, tag in self._log[self._logged:]:
-                self._derivations.setdefault(predicate, {}).update(dict.fromkeys(facts, tag))
+            with collector_paused():
+                for predicate, facts, tag in self._log[self._logged:]:
+                    self._derivations.setdefault(predicate, {}).update(dict.fromkeys(facts, tag))
             self._logged = len(self._log)
         return self._derivations
 
