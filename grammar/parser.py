@@ -11,7 +11,6 @@ import functools
 import re
 import threading
 from collections.abc import Iterator
-from importlib import resources
 from typing import Any, cast
 
 from lark import Lark, Token, Transformer, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
@@ -20,7 +19,7 @@ from lark.exceptions import VisitError
 from semiotics.errors import SemioticsError, SignSyntaxError
 from semiotics.grammar import syntax as ast
 
-__all__ = ["parse", "TERMINAL_WORDS"]
+__all__ = ["parse", "TERMINAL_WORDS", "PARSER_OPTIONS", "Separators", "grammar_text", "grammar_sha256"]
 
 #: How each terminal is named in messages.
 TERMINAL_WORDS: dict[str, str] = {
@@ -82,7 +81,7 @@ _GROUPS: tuple[tuple[frozenset[str], str], ...] = (
 )
 
 
-class _Separators:
+class Separators:
     """Post-lexer: newlines and ';' separate settings inside blocks only.
 
     Inside a world/learner/experiment block (and outside parentheses) a run of
@@ -387,20 +386,40 @@ _LOCK = threading.Lock()
 _BUILDER = _ToSyntax()
 
 
+def grammar_text() -> str:
+    """The text of ``sign.lark``, as shipped with the package."""
+    from importlib import resources
+
+    return resources.files("semiotics.grammar").joinpath("sign.lark").read_text("utf-8")
+
+
+def grammar_sha256() -> str:
+    """The SHA-256 of ``sign.lark``, which the generated tables record to be found stale."""
+    import hashlib
+
+    return hashlib.sha256(grammar_text().encode("utf-8")).hexdigest()
+
+
+#: The options the parser is built with (the tables in ``tables.py`` record them too).
+PARSER_OPTIONS: dict[str, Any] = {"parser": "lalr", "lexer": "contextual", "propagate_positions": True,
+                                  "maybe_placeholders": True}
+
+
 @functools.lru_cache(maxsize=1)
 def _parser() -> Lark:
-    """The LALR parser, built once; it runs :class:`_ToSyntax` inline (no tree)."""
-    grammar_text = resources.files("semiotics.grammar").joinpath("sign.lark").read_text("utf-8")
-    return Lark(
-        grammar_text,
-        parser="lalr",
-        lexer="contextual",
-        propagate_positions=True,
-        strict=True,
-        maybe_placeholders=True,
-        postlex=_Separators(),
-        transformer=_BUILDER,
-    )
+    """The LALR parser, built once; it runs :class:`_ToSyntax` inline (no tree).
+
+    Loaded from the generated tables (``tables.py``, plain data) when they were
+    made from this grammar with this lark; otherwise built from the grammar.
+    """
+    import lark
+
+    from semiotics.grammar import tables
+
+    if tables.LARK_VERSION == lark.__version__ and tables.GRAMMAR_SHA256 == grammar_sha256():
+        return Lark._load_from_dict(tables.DATA, tables.MEMO, transformer=_BUILDER, postlex=Separators())
+    # The strict check (terminal collisions) runs in the tests, not at every start.
+    return Lark(grammar_text(), postlex=Separators(), transformer=_BUILDER, **PARSER_OPTIONS)
 
 
 def _parser_expects(err: UnexpectedToken) -> set[str]:

@@ -23,7 +23,7 @@ import json
 import shutil
 from collections.abc import Callable
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -36,17 +36,20 @@ from semiotics.learning.metrics import arm_metrics, compare_arms
 from semiotics.learning.tables import load_table, save_table
 from semiotics.learning.train import Budget, Result, initial_tables, train
 from semiotics.learning.transfer import aggregate, symmetrize, transfer
+from semiotics.learning.validation import mapping_options, validate_experiment
 from semiotics.logic.inference import evaluate
 from semiotics.model.specs import ExperimentSpec
 from semiotics.network.mapping import build_mapping
 from semiotics.network.symmetry import symmetry_images
+from semiotics.positions import Position
 from semiotics.worlds.observe import Observer, build_observer
 from semiotics.worlds.rng import phase_seed, run_seeds
 
 if TYPE_CHECKING:
     from semiotics.model import Model
 
-__all__ = ["run_experiment", "ExperimentResult", "ExperimentInterrupted", "OVERRIDABLE"]
+__all__ = ["run_experiment", "resolve_experiment", "validate_experiment", "ExperimentResult",
+           "ExperimentInterrupted", "OVERRIDABLE"]
 
 #: Settings a caller (or the CLI) may override.
 OVERRIDABLE = ("runs", "steps", "seed", "episode")
@@ -100,6 +103,17 @@ def _resolve(model: Model, name: str, overrides: dict[str, Any]) -> ExperimentSp
     return replace(spec, **clean)
 
 
+def resolve_experiment(model: Model, name: str, **overrides: Any) -> ExperimentSpec:
+    """The experiment ``name`` with the overrides :data:`OVERRIDABLE` applied (None keeps the file's value).
+
+    Raises
+    ------
+    ConfigurationError
+        For an unknown override or a value out of range.
+    """
+    return _resolve(model, name, overrides)
+
+
 def _file_hash(model: Model) -> str:
     digest = hashlib.sha256()
     for file in model.files:
@@ -110,26 +124,39 @@ def _file_hash(model: Model) -> str:
     return digest.hexdigest()
 
 
+def _plain(obj: Any) -> Any:
+    """A spec as JSON data; a position as ``FILE:LINE:COL`` (never the source text it keeps)."""
+    if isinstance(obj, Position):
+        return str(obj)
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(x) for x in obj]
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
+    return str(obj)
+
+
 def _config(model: Model, spec: ExperimentSpec) -> dict[str, Any]:
+    import platform
+
     import numba
 
-    from semiotics.version import __version__
-
-    def plain(obj: Any) -> Any:
-        data = asdict(obj)
-        data.pop("position", None)
-        return json.loads(json.dumps(data, default=str))
+    from semiotics.version import __version__, source_commit
 
     arms = [spec.source, spec.target, *spec.compare]
     return {
-        "experiment": plain(spec),
-        "world": plain(model.world(spec.world)),
-        "learners": {arm.learner: plain(model.learner(arm.learner)) for arm in arms},
+        "experiment": _plain(spec),
+        "world": _plain(model.world(spec.world)),
+        "learners": {arm.learner: _plain(model.learner(arm.learner)) for arm in arms},
         "seeds": {"seed": spec.seed, "source": [spec.seed, 0], "target_and_baseline": [spec.seed, 1],
                   "compare": [[spec.seed, 2 + j] for j in range(len(spec.compare))]},
         "files": list(model.files),
         "file_sha256": _file_hash(model),
-        "versions": {"semiotics": __version__, "numpy": np.__version__, "numba": numba.__version__},
+        "versions": {"semiotics": __version__, "python": platform.python_version(), "numpy": np.__version__,
+                     "numba": numba.__version__, "git_commit": source_commit()},
     }
 
 
@@ -142,27 +169,36 @@ def _arms(spec: ExperimentSpec) -> tuple[str, ...]:
 class _Plan:
     """Everything fixed for the whole experiment: observers, mapping, seeds, sources."""
 
-    def __init__(self, model: Model, spec: ExperimentSpec, jobs: int) -> None:
+    def __init__(self, model: Model, spec: ExperimentSpec, jobs: int, interpretation: Any) -> None:
         self.model, self.spec, self.jobs = model, spec, jobs
         self.pool: Any = None  # one process pool for every train() call of the experiment
         world = model.world(spec.world)
         self.world = world
         # One interpretation of the model serves every observer, the mapping and the symmetries.
-        interpretation = evaluate(model)
         meaning = spec.meaning == "on"  # 'meaning off': the ablation, every action everywhere
         self.source_obs = build_observer(interpretation, spec.source.agent, world, meaning=meaning)
         self.target_obs = build_observer(interpretation, spec.target.agent, world, meaning=meaning)
         self.compare_obs = [build_observer(interpretation, arm.agent, world, meaning=meaning) for arm in spec.compare]
-        # 'transfer rules' needs only the sensors its rules mention: target sensors without a partner are fine.
-        unmatched = "broadcast" if spec.transfer == "rules" else spec.unmatched
-        self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, mapping=spec.mapping,
-                                     unmatched=unmatched, actions=spec.actions)
+        self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, **mapping_options(spec))
         self.images = [(i.axes, i.actions) for i in symmetry_images(interpretation, spec.source.agent, spec.symmetry)]
         self.source_seeds = run_seeds(phase_seed(spec.seed, 0), max(spec.runs, spec.aggregate))
         self.target_seeds = run_seeds(phase_seed(spec.seed, 1), spec.runs)
         self.compare_seeds = [run_seeds(phase_seed(spec.seed, 2 + j), spec.runs) for j in range(len(spec.compare))]
         self.target_init = model.learner(spec.target.learner)
         self.shared: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # q, counts, curves
+        self.on_steps: Callable[[int], None] | None = None
+
+    def tick(self) -> Callable[[int], None] | None:
+        """A ``train`` progress callback that reports the env-steps each finished run took."""
+        report = self.on_steps
+        if report is None:
+            return None
+        finished = [0]
+
+        def tick(done: int) -> None:
+            report((done - finished[0]) * self.spec.steps)
+            finished[0] = done
+        return tick
 
     def fixed_source(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The source used by every run (shared, aggregate or from a file), or None."""
@@ -185,7 +221,8 @@ class _Plan:
     def _train(self, observer: Observer, learner: str, runs: int, seeds: list[np.random.SeedSequence],
                start: np.ndarray | None = None) -> Result:
         budget = Budget(self.spec.steps, runs, self.spec.episode)
-        return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool)
+        return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool,
+                     progress=self.tick())
 
     def batch(self, a: int, b: int, keep_tables: bool) -> list[dict[str, np.ndarray]]:
         """Run the runs a..b-1 of every arm."""
@@ -269,6 +306,7 @@ def run_experiment(
     resume: bool = False,
     save_tables: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    on_steps: Callable[[int], None] | None = None,
     batch: int | None = None,
     **overrides: Any,
 ) -> ExperimentResult:
@@ -287,16 +325,25 @@ def run_experiment(
     resume
         Keep the completed runs found in ``out/NAME/runs/`` and compute the rest.
     progress
-        Called with (runs done, runs in all).
+        Called with (runs done, runs in all), at the start and after each batch of runs.
+    on_steps
+        Called with the env-steps of every arm's runs as they finish (for a
+        progress bar's rate and remaining time).
     overrides
         ``runs``, ``steps``, ``seed``, ``episode``.
 
     Raises
     ------
+    SemioticsError
+        Whatever :func:`~semiotics.learning.validation.validate_experiment`
+        finds, before anything is trained or written.
     ExperimentInterrupted
         On Ctrl-C, after keeping the completed runs.
     """
     spec = _resolve(model, name, overrides)
+    # Everything is compiled (and a bad file refused) before any directory is made.
+    interpretation = evaluate(model)
+    validate_experiment(interpretation, spec)
     config = _config(model, spec)
     arms = _arms(spec)
     directory = Path(out) / spec.name if out is not None else None
@@ -318,7 +365,8 @@ def run_experiment(
             shutil.rmtree(runs_dir)
         runs_dir.mkdir(parents=True, exist_ok=True)
         atomic_write_text(stamp, key + "\n")
-    plan = _Plan(model, spec, jobs)
+    plan = _Plan(model, spec, jobs, interpretation)
+    plan.on_steps = on_steps
     size = batch or max(4 * jobs, 8)
     if jobs > 1:
         from semiotics.learning.train import process_pool
@@ -437,7 +485,8 @@ def _write_outputs(result: ExperimentResult, directory: Path, plan: _Plan) -> No
     atomic_write_text(directory / "curves.csv", curves_csv(result))
     atomic_write_text(directory / "metrics.json", json.dumps(result.metrics, indent=2, sort_keys=True) + "\n")
     atomic_write_text(directory / "config.json", json.dumps(result.config, indent=2, sort_keys=True) + "\n")
-    atomic_write_bytes(directory / "curves.png", curves_png(result.arms, result.curves, title_of(result)))
+    atomic_write_bytes(directory / "curves.png", curves_png(result.arms, result.curves, title_of(result),
+                                                            smooth=result.spec.smooth))
     for arm, (q, counts) in result.tables.items():
         if arm not in ("source", "target", "baseline"):
             continue
@@ -449,13 +498,7 @@ def _write_outputs(result: ExperimentResult, directory: Path, plan: _Plan) -> No
 
 
 def title_of(result: ExperimentResult) -> str:
-    """The plot title: the experiment's name and settings."""
-    s = result.spec
-    sources = f"aggregate {s.aggregate}" if s.sources == "aggregate" else s.sources
-    extra = "".join(f", {k} {v}" for k, v in (("mapping", s.mapping), ("unmatched", s.unmatched),
-                                              ("symmetry", s.symmetry), ("actions", s.actions),
-                                              ("counting", s.counting), ("meaning", s.meaning))
-                    if v != {"mapping": "by_name", "unmatched": "error", "symmetry": "none", "actions": "by_name",
-                             "counting": "visited", "meaning": "on"}[k])
-    return (f"{s.name}: {s.source.agent} with {s.source.learner} -> {s.target.agent} with {s.target.learner}, "
-            f"transfer {s.transfer}{f' {s.rules}' if s.transfer == 'rules' else ''}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")
+    """The plot title: the experiment's name and settings (as ``semiotics plot`` redraws it)."""
+    from semiotics.learning.plots import experiment_title
+
+    return experiment_title(_plain(result.spec))

@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import io
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import networkx as nx  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
+if TYPE_CHECKING:
+    import networkx as nx
 
 __all__ = ["network_png", "figure_png", "KIND_COLOURS"]
 
@@ -34,10 +31,15 @@ def network_png(graph: nx.MultiDiGraph, title: str = "") -> bytes:
     """Draw ``graph`` in columns by node kind and return the PNG bytes.
 
     Agents, sensors and objects have distinct colours, explained in a legend;
-    derived edges are dashed.
+    derived edges are dashed. Labels sit beside their nodes on a white
+    ground, shortened where long, so they neither overflow nor hide edges.
     """
+    import networkx as nx
+    from matplotlib.lines import Line2D
+
+    plt = _pyplot()
     simple = nx.DiGraph()
-    for node, data in graph.nodes(data=True):
+    for node, data in sorted(graph.nodes(data=True), key=lambda item: _natural(str(item[0]))):
         simple.add_node(node, layer=_LAYERS.get(str(data.get("kind")), 5))
     relations: dict[tuple[str, str], list[str]] = {}
     derived: set[tuple[str, str]] = set()
@@ -57,8 +59,12 @@ def network_png(graph: nx.MultiDiGraph, title: str = "") -> bytes:
     nx.draw_networkx_edges(simple, positions, edgelist=sorted(derived), ax=ax, alpha=0.6, style="dashed",
                            edge_color="#ff7f0e", arrows=True, arrowsize=8, node_size=500)
     nx.draw_networkx_nodes(simple, positions, ax=ax, node_color=colours, node_size=500, alpha=0.9)
-    labels = {n: str(graph.nodes[n].get("label", n)) for n in simple}
-    nx.draw_networkx_labels(simple, positions, labels=labels, ax=ax, font_size=7)
+    spread = 1.0 / max(len(simple), 1)
+    below = {n: (x, y - 0.05 - 0.5 * spread) for n, (x, y) in positions.items()}
+    labels = {n: _short(str(graph.nodes[n].get("label", n))) for n in simple}
+    nx.draw_networkx_labels(simple, below, labels=labels, ax=ax, font_size=7,
+                            bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "none",
+                                  "alpha": 0.85})
     if len(relations) <= 150:
         edge_labels = {e: ", ".join(sorted(set(r))) for e, r in relations.items()}
         nx.draw_networkx_edge_labels(simple, positions, edge_labels=edge_labels, ax=ax, font_size=5,
@@ -68,14 +74,40 @@ def network_png(graph: nx.MultiDiGraph, title: str = "") -> bytes:
                for kind, colour in KIND_COLOURS.items() if kind in present]
     if derived:
         handles.append(Line2D([0], [0], linestyle="--", color="#ff7f0e", label="derived"))
-    ax.legend(handles=handles, loc="upper left", fontsize=8, frameon=True)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=True)
     ax.set_title(title or "semantic network")
+    ax.margins(x=0.06, y=0.06)  # room for the outermost labels
     ax.axis("off")
     return figure_png(fig, dpi=110)
 
 
+def _natural(name: str) -> tuple[Any, ...]:
+    """Sort key: S2 before S10."""
+    import re
+
+    return tuple(int(part) if part.isdigit() else part for part in re.split(r"(\d+)", name))
+
+
+def _short(label: str, width: int = 18) -> str:
+    """A label of at most ``width`` characters (an ellipsis in the middle)."""
+    if len(label) <= width:
+        return label
+    keep = (width - 1) // 2
+    return label[:keep] + "\u2026" + label[-(width - 1 - keep):]
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 def figure_png(fig, dpi: int = 120) -> bytes:  # type: ignore[no-untyped-def]
     """Lay out a matplotlib figure, render it as PNG bytes and close it."""
+    plt = _pyplot()
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)

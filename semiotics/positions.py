@@ -48,3 +48,4 @@ class Position:
 
     def source_line(self) -> str | None:
         return None if self.source is None else self.source.line(self.line)
+

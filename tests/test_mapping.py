@@ -58,8 +58,23 @@ def test_states_accept_labels_or_sign_names(paper_model):
 def test_a_target_sensor_without_partner_is_a_positioned_error(paper_model):
     with pytest.raises(LogicError) as info:
         build_mapping(evaluate(paper_model), "typeB", "typeA")
-    assert info.value.message == "target sensor 'S6' of 'typeA' has no corresponding sensor in 'typeB'"
+    # Every missing sensor is named, with its place; the error points at the first.
+    f = paper_model.files[0]
+    assert info.value.message == (
+        f"target sensors 'S6' ({f}:23:33), 'S7' ({f}:23:37), 'S8' ({f}:23:41), 'S9' ({f}:23:45) of 'typeA' "
+        "have no corresponding sensor in 'typeB'")
     assert info.value.position.line == 23 and info.value.position.column == 33
+
+
+def test_two_target_sensors_onto_one_source_sensor_are_named(paper_model):
+    text = open("examples/paper.sign").read() + (
+        "\nsign L { percept cell(0, 0) }\nsign M { percept cell(1, 0) }\nsign two { percept L, M }\n"
+        "onto(two, L, typeA, S1). onto(two, M, typeA, S1).\n")
+    with pytest.raises(LogicError) as info:
+        build_mapping(evaluate(load(text)), "typeA", "two", mapping="onto")
+    assert info.value.message == "target sensors 'L' and 'M' of 'two' both correspond to sensor 'S1' of 'typeA'"
+    assert "one-to-one" in info.value.hint
+    assert (info.value.position.line, info.value.position.column) == (len(text.splitlines()) - 1, 23)
 
 
 def test_problem_space_agent_has_no_sensors_to_match(paper_model):

@@ -9,13 +9,15 @@ Fig. 3 (the cells an agent senses, with what it reads).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from semiotics.worlds.grid import Layout
 from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
 
-__all__ = ["render_text", "rgb_array", "world_png", "state_png", "animation_gif", "SYMBOLS", "COLOURS"]
+__all__ = ["render_text", "rgb_array", "world_png", "state_png", "animation_gif", "picture_figure", "SYMBOLS",
+           "COLOURS"]
 
 SYMBOLS = {EMPTY: "0", BORDER: "#", INTERIOR: "#", FOOD: "F"}
 COLOURS = {  # RGB, after the paper's figures
@@ -82,21 +84,45 @@ def rgb_array(grid: np.ndarray, agent: int, layout: Layout, cell: int = 16) -> n
     return image
 
 
-def _figure_png(image: np.ndarray, title: str) -> bytes:
-    import matplotlib.pyplot as plt
+def _rgb(colour: tuple[int, int, int]) -> tuple[float, float, float]:
+    return (colour[0] / 255, colour[1] / 255, colour[2] / 255)
 
+
+#: What each colour of a picture stands for, in the legend.
+_LEGEND = {"agent": "agent (@)", "food": "food (F)", "obstacle": "obstacle (#)", "empty": "empty (0)",
+           "unsensed": "not sensed"}
+
+
+def _figure_png(image: np.ndarray, title: str, roles: Sequence[str], sensed: bool = False) -> bytes:
     from semiotics.figures import figure_png
 
-    fig, ax = plt.subplots(figsize=(5, 5 * image.shape[0] / image.shape[1] + 0.4))
+    return figure_png(picture_figure(image, title, roles, sensed))
+
+
+def picture_figure(image: np.ndarray, title: str, roles: Sequence[str], sensed: bool = False) -> Any:
+    """A matplotlib figure of an RGB picture with a colour legend of ``roles``
+    (``agent``, ``food``, ``obstacle``, ``empty``, ``unsensed``), outside the picture."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    fig, ax = plt.subplots(figsize=(6.6, 5 * image.shape[0] / image.shape[1] + 0.4))
     ax.imshow(image, interpolation="nearest")
     ax.set_title(title, fontsize=10)
     ax.axis("off")
-    return figure_png(fig)
+    handles = [Patch(facecolor=_rgb(COLOURS[r]), edgecolor="#444444", label=_LEGEND[r]) for r in roles]
+    if sensed:
+        handles.append(Patch(facecolor="none", edgecolor=(1.0, 0.84, 0.0), linewidth=2, label="sensed cell"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0)
+    return fig
 
 
 def world_png(grid: np.ndarray, agent: int, layout: Layout, title: str = "") -> bytes:
     """A picture of the whole world (like the paper's Fig. 2), as PNG bytes."""
-    return _figure_png(rgb_array(grid, agent, layout, cell=24), title or "foraging world")
+    return _figure_png(rgb_array(grid, agent, layout, cell=24), title or "foraging world",
+                       ("agent", "food", "obstacle", "empty"))
 
 
 def state_png(readings: Sequence[tuple[tuple[int, int], str]], title: str = "", cell: int = 48) -> bytes:
@@ -118,11 +144,13 @@ def state_png(readings: Sequence[tuple[tuple[int, int], str]], title: str = "", 
         if role in ("food", "agent"):
             tile[disc] = COLOURS[role]
         tile[0, :] = tile[:, 0] = tile[-1, :] = tile[:, -1] = (255, 215, 0)  # sensed: outlined
-    return _figure_png(image, title or "agent-space state")
+    return _figure_png(image, title or "agent-space state", ("agent", "food", "obstacle", "empty", "unsensed"),
+                       sensed=True)
 
 
-def animation_gif(frames: list[np.ndarray], fps: int = 10) -> bytes:
-    """Frames as an animated GIF (matplotlib's Pillow writer)."""
+def animation_gif(frames: list[np.ndarray], fps: int = 10, captions: Sequence[str] | None = None) -> bytes:
+    """Frames as an animated GIF (matplotlib's Pillow writer), each with its caption
+    (the step and the food gathered, say) in a strip above the picture."""
     import os
     import tempfile
 
@@ -132,16 +160,23 @@ def animation_gif(frames: list[np.ndarray], fps: int = 10) -> bytes:
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    fig, ax = plt.subplots(figsize=(frames[0].shape[1] / 100, frames[0].shape[0] / 100), dpi=100)
-    fig.subplots_adjust(0, 0, 1, 1)
+    strip = 22 if captions else 0  # pixels above the picture for the caption
+    height, width = frames[0].shape[0] + strip, frames[0].shape[1]
+    fig, ax = plt.subplots(figsize=(width / 100, height / 100), dpi=100)
+    fig.subplots_adjust(0, 0, 1, 1 - strip / height)
+    fig.patch.set_facecolor("white")
     ax.axis("off")
     shown = ax.imshow(frames[0], interpolation="nearest")
+    text = fig.text(0.5, 1 - strip / height / 2, captions[0] if captions else "", ha="center", va="center",
+                    fontsize=9)
 
     def update(i: int):  # type: ignore[no-untyped-def]
         shown.set_data(frames[i])
-        return (shown,)
+        if captions:
+            text.set_text(captions[i])
+        return (shown, text)
 
-    movie = FuncAnimation(fig, update, frames=len(frames), blit=True)
+    movie = FuncAnimation(fig, update, frames=len(frames), blit=False)
     fd, path = tempfile.mkstemp(suffix=".gif")
     os.close(fd)
     try:

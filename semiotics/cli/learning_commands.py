@@ -5,11 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-
-import numpy as np
+from typing import Any
 
 from semiotics.cli.output import Command, out, table, write_output
-from semiotics.errors import ConfigurationError
+from semiotics.errors import ConfigurationError, DataError
 
 __all__ = ["COMMANDS"]
 
@@ -22,8 +21,42 @@ def _render_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, help="steps to act: frames of a .gif (default 300), or before a .png (default 0)")
     p.add_argument("--seed", type=int, default=0, help="world and action seed (default 0)")
     p.add_argument("--view", action="store_true", help="draw the agent-space state the agent senses (the paper's Fig. 3)")
-    p.add_argument("--fps", type=int, default=10)
+    p.add_argument("--run", type=int, metavar="K", help="which run of a table holding several (required then)")
+    p.add_argument("--fps", type=int, metavar="N", help="frames per second of a .gif (default 10)")
     p.add_argument("-o", "--output", metavar="OUT", help=".png or .gif (default: text on standard output)")
+
+
+def _render_options(args: argparse.Namespace) -> str:
+    """The output's suffix, once every option is known to apply to it."""
+    suffix = Path(args.output).suffix.lower() if args.output else ""
+    if args.output and suffix not in (".png", ".gif"):
+        raise ConfigurationError(f"cannot draw '{args.output}': the output must end in .png or .gif",
+                                 None, "supported extensions: .png, .gif (no -o: text on standard output)")
+    if args.view and suffix != ".png":
+        where = "a .gif" if suffix == ".gif" else "text output"
+        raise ConfigurationError(f"--view draws one state as a picture; it does not apply to {where}",
+                                 None, "give -o OUT.png")
+    if args.fps is not None and suffix != ".gif":
+        raise ConfigurationError("--fps applies to a .gif only", None, "give -o OUT.gif")
+    if args.run is not None and args.table is None:
+        raise ConfigurationError("--run picks a run of a saved table: give --table T.npz")
+    if args.seed < 0 or (args.steps is not None and args.steps < 0) or (args.fps is not None and args.fps <= 0):
+        raise ConfigurationError("--seed and --steps must be >= 0 and --fps > 0")
+    return suffix
+
+
+def _table_run(table: Any, run: int | None, path: str) -> Any:
+    """The q table of one run: a table holding several runs needs ``--run K``."""
+    if table.runs is None:
+        if run not in (None, 0):
+            raise ConfigurationError(f"{path} holds one table; --run {run} does not apply")
+        return table.q
+    if run is None:
+        raise ConfigurationError(f"{path} holds {table.runs} runs' tables: choose one with --run K",
+                                 None, f"K from 0 to {table.runs - 1}")
+    if not 0 <= run < table.runs:
+        raise ConfigurationError(f"--run {run} is out of range: {path} holds runs 0 to {table.runs - 1}")
+    return table.q[run]
 
 
 def _label(model: object, name: str) -> str:
@@ -32,6 +65,8 @@ def _label(model: object, name: str) -> str:
 
 
 def _render(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from semiotics.learning.tables import load_table
     from semiotics.model import load
     from semiotics.worlds.foraging import ForagingWorld
@@ -39,6 +74,7 @@ def _render(args: argparse.Namespace) -> int:
     from semiotics.worlds.render import animation_gif, render_text, rgb_array, state_png, world_png
     from semiotics.worlds.rng import PyStream
 
+    suffix = _render_options(args)
     model = load(Path(args.file))
     world_spec = model.world(args.world)
     agents = model.signs_of_kind("agent")
@@ -48,22 +84,16 @@ def _render(args: argparse.Namespace) -> int:
     from semiotics.logic.inference import evaluate
 
     observer = build_observer(evaluate(model), agent, world_spec)
-    if args.seed < 0 or (args.steps is not None and args.steps < 0) or args.fps <= 0:
-        raise ConfigurationError("--seed and --steps must be >= 0 and --fps > 0")
-    suffix = Path(args.output).suffix.lower() if args.output else ""
-    if args.output and suffix not in (".png", ".gif"):
-        raise ConfigurationError(f"cannot draw '{args.output}': the output must end in .png or .gif")
     q = None
     if args.table:
-        table = load_table(args.table, observer)
-        q = table.q if table.runs is None else table.q[0]
-        q = q.reshape(observer.n_states, -1)
+        q = _table_run(load_table(args.table, observer), args.run, args.table).reshape(observer.n_states, -1)
     world = ForagingWorld(observer.layout, PyStream(args.seed), observer.actions.moves)
     chooser = PyStream(args.seed + 1)
     steps = args.steps if args.steps is not None else (300 if suffix == ".gif" else 0)
     frames = [rgb_array(world.grid, world.agent, observer.layout)] if suffix == ".gif" else []
+    captions = [f"step 0/{steps}, food 0"]
     food = 0
-    for _ in range(steps):
+    for step in range(steps):
         if q is not None:
             action = int(np.argmax(q[observer.index(world.grid, world.agent)]))
         else:
@@ -71,10 +101,11 @@ def _render(args: argparse.Namespace) -> int:
         food += world.step(action)
         if suffix == ".gif":
             frames.append(rgb_array(world.grid, world.agent, observer.layout))
+            captions.append(f"step {step + 1}/{steps}, food {food}")
     policy = "greedy from " + args.table if args.table else "random actions"
     title = f"{args.world}: {agent}, {steps} steps ({policy}), food {food}"
     if suffix == ".gif":
-        write_output(args.output, animation_gif(frames, args.fps))
+        write_output(args.output, animation_gif(frames, args.fps or 10, captions))
     elif suffix == ".png":
         if args.view:
             if observer.coordinates:
@@ -110,30 +141,54 @@ def _run_args(p: argparse.ArgumentParser) -> None:
 
 
 class _Progress:
-    """A one-line progress bar on standard error, when it is a terminal."""
+    """Progress bars (tqdm) on standard error: one across every experiment, in env-steps
+    (elapsed, remaining, env-steps/s), and one per experiment, in runs."""
 
-    def __init__(self, name: str, steps_per_run: int, arms: int, enabled: bool) -> None:
-        import time
+    def __init__(self, totals: dict[str, int], enabled: bool, file: Any = None) -> None:
+        from tqdm import tqdm
 
-        self.name, self.steps, self.arms, self.enabled = name, steps_per_run, arms, enabled
-        self.start = time.perf_counter()
-        self.first: int | None = None
+        self.enabled, self.file, self.tqdm = enabled, file if file is not None else sys.stderr, tqdm
+        self.overall = tqdm(total=sum(totals.values()), desc="all", unit="step", unit_scale=True,
+                            dynamic_ncols=True, file=self.file, disable=not enabled, position=0)
+        self.totals = totals
+        self.bar: Any = None
 
-    def __call__(self, done: int, total: int) -> None:
-        import time
+    def start(self, name: str, runs: int) -> None:
+        self.close_bar()
+        self.name = name
+        self.bar = self.tqdm(total=runs, desc=name, unit="run", dynamic_ncols=True, file=self.file,
+                             disable=not self.enabled, position=1, leave=False)
+        self.runs_seen: int | None = None
 
-        if self.first is None:
-            self.first = done
-        if not self.enabled:
-            return
-        elapsed = max(time.perf_counter() - self.start, 1e-9)
-        rate = (done - self.first) * self.steps * self.arms / elapsed
-        filled = int(30 * done / max(total, 1))
-        sys.stderr.write(f"\r{self.name:14} [{'#' * filled}{'.' * (30 - filled)}] {done}/{total} runs  "
-                         f"{rate / 1e6:6.2f}M steps/s")
-        if done == total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+    def runs(self, done: int, total: int) -> None:
+        """Runs of the current experiment done (runs kept by a resume count at once, not in the rate)."""
+        if self.runs_seen is None and done:
+            per_run = self.totals[self.name] // max(total, 1)
+            self.overall.total -= done * per_run
+            self.overall.refresh()
+        self.runs_seen = done
+        self.bar.update(done - self.bar.n)
+
+    def steps(self, n: int) -> None:
+        self.overall.update(n)
+
+    def close_bar(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+    def close(self) -> None:
+        self.close_bar()
+        self.overall.close()
+
+
+def _planned_steps(spec: Any) -> int:
+    """The env-steps an experiment takes: every per-run arm, and the sources trained once."""
+    per_run = 2 + len(spec.compare) + (1 if spec.source.table is None and spec.sources == "per-run" else 0)
+    fixed = 0
+    if spec.source.table is None and spec.sources != "per-run":
+        fixed = 1 if spec.sources == "shared" else spec.aggregate
+    return int((per_run * spec.runs + fixed) * spec.steps)
 
 
 def _default_file() -> Path:
@@ -143,7 +198,10 @@ def _default_file() -> Path:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from semiotics.learning.experiment import ExperimentInterrupted, run_experiment
+    from semiotics.errors import SemioticsError
+    from semiotics.learning.experiment import ExperimentInterrupted, resolve_experiment, run_experiment
+    from semiotics.learning.validation import raise_all, validate_experiment
+    from semiotics.logic.inference import evaluate
     from semiotics.model import load
 
     if args.jobs <= 0:
@@ -153,37 +211,58 @@ def _run(args: argparse.Namespace) -> int:
     names = args.experiment or [e.name for e in model.experiments]
     if not names:
         raise ConfigurationError(f"{path} has no experiment blocks")
-    for name in names:
-        model.experiment(name)  # every name checked before anything runs
     overrides = {"runs": args.runs, "steps": args.steps, "seed": args.seed, "episode": args.episode}
-    show = not args.quiet and sys.stderr.isatty()
-    rows = []
+    # Every selected experiment is compiled before any is trained: a bad one stops the run at once.
+    interpretation = evaluate(model, provenance=False)
+    errors: list[SemioticsError] = []
     for name in names:
-        spec = model.experiment(name)
-        steps = args.steps or spec.steps
-        arms = 2 + len(spec.compare) + (0 if spec.source.table is not None or spec.sources != "per-run" else 1)
         try:
-            result = run_experiment(model, name, out=args.out, jobs=args.jobs, resume=args.resume,
-                                    save_tables=args.save_tables, progress=_Progress(name, steps, arms, show),
-                                    **overrides)
-        except ExperimentInterrupted as err:
-            sys.stderr.write("\n" + err.render() + "\n")
-            return 130
-        m = result.metrics["target_vs_baseline"]
-        rows.append((name, _ci(m["target"]["jumpstart"]), _ci(m["baseline"]["jumpstart"]),
-                     _ci(m["target"]["asymptote"]), _ci(m["baseline"]["asymptote"]),
-                     _ci(m["transfer_ratio"], 3), _ci(m["probability_of_improvement"], 2)))
+            validate_experiment(interpretation, resolve_experiment(model, name, **overrides))
+        except SemioticsError as err:
+            errors.append(err)
+    raise_all(errors)
+    try:
+        Path(args.out).mkdir(parents=True, exist_ok=True)  # an unwritable place fails before any training
+    except OSError as err:
+        raise ConfigurationError(f"cannot make the output directory '{args.out}': {err.strerror or err}") from None
+    show = not args.quiet and sys.stderr.isatty()
+    specs = {name: resolve_experiment(model, name, **overrides) for name in names}
+    bars = _Progress({name: _planned_steps(spec) for name, spec in specs.items()}, show)
+    rows = []
+    try:
+        for name in names:
+            bars.start(name, specs[name].runs)
+            try:
+                result = run_experiment(model, name, out=args.out, jobs=args.jobs, resume=args.resume,
+                                        save_tables=args.save_tables, progress=bars.runs, on_steps=bars.steps,
+                                        **overrides)
+            except ExperimentInterrupted as err:
+                bars.close()
+                sys.stderr.write("\n" + err.render() + "\n")
+                return 130
+            rows.append(_summary_row(name, result.metrics["target_vs_baseline"]))
+    finally:
+        bars.close()
     if not args.quiet:
         from semiotics.cli.output import out, table
 
-        out(table(rows, ("experiment", "jumpstart target", "jumpstart baseline", "asymptote target",
-                          "asymptote baseline", "transfer ratio", "P(target > baseline)")))
-        out(f"(means with 95% t intervals over runs; outputs in {args.out}/)\n")
+        out(table(rows, ("experiment", "jump T", "jump B", "asym T", "asym B", "ratio", "P(T>B)")))
+        out("jump: jumpstart, asym: asymptote, ratio: transfer ratio, P(T>B): P(target run beats a\n"
+            "baseline run); T target, B baseline; mean ± half-width of the 95% t interval over runs\n"
+            f"(more in 'semiotics report')\noutputs in {args.out}/\n")
     return 0
 
 
-def _ci(summary: dict[str, float], digits: int = 1) -> str:
-    return f"{summary['mean']:.{digits}f} [{summary['ci_low']:.{digits}f}, {summary['ci_high']:.{digits}f}]"
+def _summary_row(name: str, m: dict[str, Any]) -> tuple[str, ...]:
+    shown = name if len(name) <= 24 else name[:23] + "~"
+    return (shown, _pm(m["target"]["jumpstart"]), _pm(m["baseline"]["jumpstart"]), _pm(m["target"]["asymptote"]),
+            _pm(m["baseline"]["asymptote"]), _pm(m["transfer_ratio"], 3), _pm(m["probability_of_improvement"], 2))
+
+
+def _pm(summary: dict[str, float], digits: int = 1) -> str:
+    """``mean±half``: the mean and the half-width of its 95% t interval."""
+    half = (summary["ci_high"] - summary["ci_low"]) / 2
+    return f"{summary['mean']:.{digits}f}±{half:.{digits}f}"
 
 
 # ---- plot ----------------------------------------------------------------------------
@@ -191,14 +270,22 @@ def _ci(summary: dict[str, float], digits: int = 1) -> str:
 def _plot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("dirs", nargs="+", metavar="DIR/NAME", help="experiment output directories")
     p.add_argument("-o", "--output", metavar="OUT.png", help="default: DIR/NAME/curves.png for one directory")
+    p.add_argument("--smooth", type=int, metavar="N",
+                   help="moving average over N episodes (default: the experiment's smooth setting, else 1)")
 
 
 def _plot(args: argparse.Namespace) -> int:
     import json
 
-    from semiotics.learning.plots import curves_png, overlay_png, read_curves_csv
+    from semiotics.learning.plots import curves_png, experiment_title, overlay_png, read_curves_csv
 
+    if args.output and args.output != "-" and Path(args.output).suffix.lower() != ".png":
+        raise ConfigurationError(f"cannot draw '{args.output}': plot writes a .png", None,
+                                 "supported extensions: .png")
+    if args.smooth is not None and args.smooth < 1:
+        raise ConfigurationError(f"--smooth must be >= 1, not {args.smooth}")
     loaded = []
+    smooth = args.smooth
     for d in args.dirs:
         directory = Path(d)
         arms, curves = read_curves_csv(directory / "curves.csv")
@@ -206,21 +293,24 @@ def _plot(args: argparse.Namespace) -> int:
         config_path = directory / "config.json"
         if config_path.is_file():
             try:
-                e = json.loads(config_path.read_text())["experiment"]
-                title = (f"{e['name']}: {e['source']['agent']} -> {e['target']['agent']}, transfer {e['transfer']}, "
-                         f"sources {e['sources']}\n{e['runs']} runs x {e['steps']:,} steps, episode {e['episode']}")
+                experiment = json.loads(config_path.read_text(encoding="utf-8"))["experiment"]
+                title = experiment_title(experiment)
+                if smooth is None and len(args.dirs) == 1:
+                    smooth = int(experiment.get("smooth", 1))
             except (ValueError, KeyError, TypeError):
-                pass
+                title = f"{directory.name} (config.json unreadable: settings not shown)"
         loaded.append((directory.name, arms, curves, title))
     if len(loaded) == 1:
         name, arms, curves, title = loaded[0]
         destination = args.output or str(Path(args.dirs[0]) / "curves.png")
-        write_output(destination, curves_png(arms, curves, title))
+        write_output(destination, curves_png(arms, curves, title, smooth=smooth or 1))
+        out(f"{destination}: curves of {', '.join(arms)}\n")
     else:
         if not args.output:
             raise ConfigurationError("overlaying several experiments needs -o OUT.png")
         write_output(args.output, overlay_png([(n, a, c) for n, a, c, _ in loaded],
-                                               " vs ".join(n for n, *_ in loaded)))
+                                               " vs ".join(n for n, *_ in loaded), smooth=smooth or 1))
+        out(f"{args.output}: curves of {', '.join(n for n, *_ in loaded)}\n")
     return 0
 
 
@@ -239,6 +329,8 @@ def _transfer_args(p: argparse.ArgumentParser) -> None:
 
 
 def _transfer(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from semiotics.learning.tables import load_table, save_table
     from semiotics.learning.train import initial_tables
     from semiotics.learning.transfer import transfer
@@ -290,6 +382,26 @@ _REPORT_ROWS = (("jumpstart", "jumpstart (food, 1st episode)"), ("asymptote", "a
                 ("total", "total food"), ("time_to_threshold", "time to threshold (episodes)"))
 
 
+def _report_cell(s: dict[str, float], digits: int = 1) -> str:
+    return (f"{s['mean']:.{digits}f} [{s['ci_low']:.{digits}f}, {s['ci_high']:.{digits}f}] "
+            f"(boot [{s['boot_low']:.{digits}f}, {s['boot_high']:.{digits}f}], IQM {s['iqm']:.{digits}f})")
+
+
+def _report_rows(metrics: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """The header and rows of one experiment: target, baseline, then each ``compare`` arm."""
+    main = metrics["target_vs_baseline"]
+    extra = sorted(k[: -len("_vs_baseline")] for k in metrics if k.endswith("_vs_baseline") and k != "target_vs_baseline")
+    header = ["metric", "target", "baseline", *extra]
+    rows = [[label, _report_cell(main["target"][key]), _report_cell(main["baseline"][key]),
+             *(_report_cell(metrics[f"{arm}_vs_baseline"]["target"][key]) for arm in extra)]
+            for key, label in _REPORT_ROWS]
+    rows.append(["transfer ratio (vs baseline)", _report_cell(main["transfer_ratio"], 3), "",
+                 *(_report_cell(metrics[f"{arm}_vs_baseline"]["transfer_ratio"], 3) for arm in extra)])
+    rows.append(["P(run beats a baseline run)", _report_cell(main["probability_of_improvement"], 2), "",
+                 *(_report_cell(metrics[f"{arm}_vs_baseline"]["probability_of_improvement"], 2) for arm in extra)])
+    return header, rows
+
+
 def _report(args: argparse.Namespace) -> int:
     import json
 
@@ -298,24 +410,20 @@ def _report(args: argparse.Namespace) -> int:
     for d in args.dirs:
         path = Path(d) / "metrics.json"
         try:
-            metrics = json.loads(path.read_text())["target_vs_baseline"]
-        except (OSError, ValueError, KeyError) as err:
-            raise ConfigurationError(f"cannot read {path}: {err}") from None
-
-        def cell(s: dict[str, float], digits: int = 1) -> str:
-            return (f"{s['mean']:.{digits}f} [{s['ci_low']:.{digits}f}, {s['ci_high']:.{digits}f}] "
-                    f"(boot [{s['boot_low']:.{digits}f}, {s['boot_high']:.{digits}f}], IQM {s['iqm']:.{digits}f})")
-
-        rows = [(label, cell(metrics["target"][key]), cell(metrics["baseline"][key])) for key, label in _REPORT_ROWS]
-        rows.append(("transfer ratio", cell(metrics["transfer_ratio"], 3), ""))
-        rows.append(("P(target run beats baseline run)", cell(metrics["probability_of_improvement"], 2), ""))
+            metrics = json.loads(path.read_text(encoding="utf-8"))
+            header, rows = _report_rows(metrics)
+            threshold = metrics["target_vs_baseline"]["threshold"]
+        except OSError as err:
+            raise ConfigurationError(f"cannot read {path}: {err.strerror or err}") from None
+        except (ValueError, KeyError, TypeError) as err:
+            raise DataError(f"{path}: not an experiment's metrics ({type(err).__name__}: {err})") from None
         name = Path(d).name
         if args.format == "markdown":
-            out(f"**{name}** (threshold {metrics['threshold']:.1f} food/episode)\n\n"
-                 "| metric | target | baseline |\n|---|---|---|\n")
-            out("".join(f"| {a} | {b} | {c} |\n" for a, b, c in rows) + "\n")
+            out(f"**{name}** (threshold {threshold:.1f} food/episode)\n\n"
+                f"| {' | '.join(header)} |\n|{'---|' * len(header)}\n")
+            out("".join(f"| {' | '.join(row)} |\n" for row in rows) + "\n")
         else:
-            out(f"{name}\n" + table(rows, ("metric", "target", "baseline")) + "\n")
+            out(f"{name}\n" + table(rows, header) + "\n")
     return 0
 
 COMMANDS = (

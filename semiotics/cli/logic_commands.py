@@ -8,8 +8,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from semiotics.cli.output import Command, out, table, warning
 from semiotics.errors import ConfigurationError, ErrorGroup, SemioticsError
 from semiotics.grammar.syntax import Atom, Const, Text, Var, format_value
@@ -40,6 +38,26 @@ def _query_args(p: argparse.ArgumentParser) -> None:
     mode.add_argument("--explain", action="store_true", help="print a proof tree, with source positions, for each answer")
     mode.add_argument("--whynot", action="store_true", help="for a ground atom that does not hold: which literal of each rule fails")
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--mapping", default="by_name", metavar="KIND",
+                   help="answer 'corresponds' atoms with this correspondence: by_name (default), by_cell, "
+                        "or the name of a 4-ary relation (as generates and mapping)")
+    p.add_argument("--actions", choices=("by_name", "by_move"), default="by_name",
+                   help="answer 'action_corresponds' atoms with this action correspondence")
+
+
+def _with_relations(atom: Atom, args: argparse.Namespace, interpretation: Any) -> Atom:
+    """``corresponds``/``action_corresponds`` atoms asked through the chosen relations."""
+    if (atom.predicate, args.mapping, args.actions) in (("corresponds", "by_name", args.actions),
+                                                        ("action_corresponds", args.mapping, "by_name")) \
+            or atom.predicate not in ("corresponds", "action_corresponds"):
+        return atom  # the default relations: no need to load the mapping stage
+    from semiotics.network.mapping import ACTION_RELATIONS, check_relation
+
+    if atom.predicate == "corresponds":
+        return Atom(check_relation(interpretation, args.mapping), atom.args, atom.position)
+    if atom.predicate == "action_corresponds":
+        return Atom(check_relation(interpretation, args.actions, ACTION_RELATIONS, 2), atom.args, atom.position)
+    return atom
 
 
 def _error_entries(err: SemioticsError) -> list[dict[str, Any]]:
@@ -64,31 +82,35 @@ def _answer(args: argparse.Namespace) -> int:
     from semiotics.model import load
 
     model = load(Path(args.file))
-    interpretation = evaluate(model)
+    # Proofs are kept only when they are asked for: a large answer evaluates faster without.
+    interpretation = evaluate(model, provenance=args.explain or args.whynot)
     for note in interpretation.warnings:
         sys.stderr.write(warning(note.message, note.position, note.hint))
     atoms = [parse_atom(args.atom)] if args.atom else [q.atom for q in model.queries]
+    atoms = [_with_relations(atom, args, interpretation) for atom in atoms]
     if not atoms:
         raise ConfigurationError(f"{args.file} has no query statements; give an ATOM")
-    results: list[dict[str, Any]] = []
+    results: list[str] = []  # each query's JSON text
     for atom in atoms:
         if args.whynot:
             report = interpretation.whynot(atom)
             if args.json:
-                results.append({"query": str(atom), "holds": report.holds,
-                                "reasons": [{"rule": str(r.rule), "position": str(r.rule.position),
-                                             "literal": r.literal, "explanation": r.explanation}
-                                            for r in report.reasons]})
+                results.append(json.dumps({"query": str(atom), "holds": report.holds,
+                                           "reasons": [{"rule": str(r.rule), "position": str(r.rule.position),
+                                                        "literal": r.literal, "explanation": r.explanation}
+                                                       for r in report.reasons]}, separators=(",", ":")))
             else:
                 out(report.render() + "\n")
+            continue
+        if args.json and not args.explain:
+            results.append(_json_answers(atom, *interpretation.rows(atom)))
             continue
         answers = interpretation.query(atom)
         if args.json:
             entry: dict[str, Any] = {"query": str(atom), "answers": [
                 {k: _json_value(v) for k, v in a.items()} for a in answers]}
-            if args.explain:
-                entry["proofs"] = [interpretation.explain(_instantiate(atom, a)).render() for a in answers]
-            results.append(entry)
+            entry["proofs"] = [interpretation.explain(_instantiate(atom, a)).render() for a in answers]
+            results.append(json.dumps(entry, separators=(",", ":")))
             continue
         out(f"query {atom}.\n")
         if args.explain:
@@ -105,8 +127,30 @@ def _answer(args: argparse.Namespace) -> int:
         else:
             out(table([[_show(a[n]) for n in names] for a in answers], [f"?{n}" for n in names]))
     if args.json:
-        out(json.dumps(results, indent=2) + "\n")
+        out("[" + ",\n".join(results) + "]\n")
     return 0
+
+
+def _json_answers(atom: Atom, names: list[str], rows: list[tuple[Any, ...]]) -> str:
+    """One query's answers as compact JSON, one answer a line, in derivation order.
+
+    Each distinct value is encoded once: a large answer repeats few constants.
+    """
+    encoded: dict[Any, str] = {}
+
+    def value(v: Any) -> str:
+        text = encoded.get(v)
+        if text is None:
+            text = encoded[v] = json.dumps(_json_value(v))
+        return text
+
+    keys = [json.dumps(n) + ":" for n in names]
+    if len(names) == 2:  # the common case, without the inner loop
+        k0, k1 = keys
+        lines = [f"{{{k0}{value(a)},{k1}{value(b)}}}" for a, b in rows]
+    else:
+        lines = ["{" + ",".join(k + value(v) for k, v in zip(keys, row, strict=True)) + "}" for row in rows]
+    return f'{{"query":{json.dumps(str(atom))},"answers":[\n' + ",\n".join(lines) + "]}"
 
 
 def _agent_pair(p: argparse.ArgumentParser) -> None:
@@ -140,6 +184,11 @@ def _mapping_of(args: argparse.Namespace) -> Any:
                                          unmatched=args.unmatched, actions=args.actions)
 
 
+def _labels(axes: Any, state: tuple[str, ...]) -> tuple[str, ...]:
+    """A state written with the paper's labels (``@``, ``F``, ``#``, ``0``)."""
+    return tuple(a.labels[a.alphabet.index(v)] for a, v in zip(axes, state, strict=True))
+
+
 def _generates(args: argparse.Namespace) -> int:
     if args.limit is not None and args.limit < 0:
         raise ConfigurationError("--limit must be >= 0")
@@ -147,7 +196,7 @@ def _generates(args: argparse.Namespace) -> int:
     if args.state is None:
         if not args.count:
             raise ConfigurationError("give --state READINGS, or --count for every target state")
-        rows = [(",".join(mapping.labels(s, "target")), mapping.count(s)) for s in mapping.target_states()]
+        rows = [(",".join(_labels(mapping.target_axes, s)), mapping.count(s)) for s in mapping.target_states()]
         out(table(rows, (f"{args.target} state", f"{args.source} states")))
         out(f"{len(rows)} target states; {sum(n for _, n in rows)} source states in all "
              f"(of {mapping.source_size})\n")
@@ -159,7 +208,7 @@ def _generates(args: argparse.Namespace) -> int:
     for state in mapping.generates(args.state):
         if args.limit is not None and shown >= args.limit:
             break
-        sys.stdout.write(",".join(mapping.labels(state)) + "\n")
+        sys.stdout.write(",".join(_labels(mapping.source_axes, state)) + "\n")
         shown += 1
     return 0
 
@@ -238,6 +287,8 @@ def _meaning(args: argparse.Namespace) -> int:
             out("  (the meaning derives nothing in this state)\n")
         return 0
     counts = mask.sum(axis=1)
+    import numpy as np
+
     fewest: list[int] = [int(i) for i in np.flatnonzero(counts == counts.min())[:5]] if meaning.n_states else []
     rows = [(str(Fact(p, key)), int(states.sum())) for p, rel in meaning.relations.items()
             for key, states in sorted(rel.items(), key=lambda kv: str(kv[0]))]

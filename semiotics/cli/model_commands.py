@@ -30,6 +30,7 @@ def _check(args: argparse.Namespace) -> int:
             model = load(Path(file))
             interpretation = evaluate(model, provenance=False)  # safety, stratification, arities
             meanings = _meanings(interpretation)
+            _check_compiles(model, interpretation)
         except SemioticsError as err:
             sys.stderr.write(err.render() + "\n")
             status = 1
@@ -47,6 +48,10 @@ def _check(args: argparse.Namespace) -> int:
 def _meanings(interpretation: Any) -> list[str]:
     """Evaluate every agent's meaning (errors raise); one summary line each, warnings written."""
     from semiotics.errors import LogicError
+
+    if not interpretation.require_model().signs_of_kind("agent") and \
+            not any(sign.meaning for sign in interpretation.require_model().signs):
+        return []  # nothing to evaluate: skip importing the network stage (numpy)
     from semiotics.network.actions import agent_actions
     from semiotics.network.meaning import agent_meaning, check_permits, meaning_rules, undefined_in_meaning
 
@@ -77,6 +82,21 @@ def _meanings(interpretation: Any) -> list[str]:
     return lines
 
 
+def _check_compiles(model: Any, interpretation: Any) -> None:
+    """What ``run`` would compile for every experiment, short of training."""
+    if not model.experiments:
+        return  # nothing more to compile; skip importing the learning stage
+    from semiotics.learning.validation import raise_all, validate_experiment
+
+    errors: list[SemioticsError] = []
+    for spec in model.experiments:
+        try:
+            validate_experiment(interpretation, spec)
+        except SemioticsError as err:
+            errors.append(err)
+    raise_all(errors)
+
+
 # ---- graph ---------------------------------------------------------------------
 
 _GRAPH_FORMATS = ("graphml", "gexf", "json", "dot", "png")
@@ -87,6 +107,22 @@ def _graph_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=_GRAPH_FORMATS, help="default: from -o's extension, else graphml")
     p.add_argument("-o", "--output", metavar="OUT", help="output file (default: standard output)")
     p.add_argument("--derived", action="store_true", help="include the facts the rules derive (dashed)")
+
+
+def _graph_format(given: str | None, output: str | None) -> str:
+    """The format: ``--format``, else ``-o``'s extension; an unknown extension is an error."""
+    if output is None or output == "-":
+        return given or "graphml"
+    suffix = Path(output).suffix.lstrip(".").lower()
+    supported = ", ".join(f".{f}" for f in _GRAPH_FORMATS)
+    if given is None:
+        if suffix not in _GRAPH_FORMATS:
+            raise ConfigurationError(f"cannot tell the format of '{output}' from its extension",
+                                     None, f"supported extensions: {supported}; or give --format")
+        return suffix
+    if suffix in _GRAPH_FORMATS and suffix != given:
+        raise ConfigurationError(f"--format {given} disagrees with the extension of '{output}'")
+    return given
 
 
 def _serialise(graph: Any, fmt: str, title: str) -> bytes | str:
@@ -113,10 +149,7 @@ def _serialise(graph: Any, fmt: str, title: str) -> bytes | str:
 def _graph(args: argparse.Namespace) -> int:
     from semiotics.model import load
 
-    fmt = args.format
-    if fmt is None:
-        suffix = Path(args.output).suffix.lstrip(".").lower() if args.output else ""
-        fmt = suffix if suffix in _GRAPH_FORMATS else "graphml"
+    fmt = _graph_format(args.format, args.output)
     if fmt == "png" and (args.output is None or args.output == "-") and sys.stdout.isatty():
         raise ConfigurationError("a png goes to a file: add -o OUT.png")
     model = load(Path(args.file))

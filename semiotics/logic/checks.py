@@ -16,8 +16,6 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-import networkx as nx
-
 from semiotics.errors import LogicError, SemioticsError
 from semiotics.grammar.syntax import (
     Arithmetic,
@@ -29,6 +27,7 @@ from semiotics.grammar.syntax import (
     Var,
     expression_variables,
 )
+from semiotics.logic.order import components_in_order, shortest_path
 from semiotics.positions import Position
 
 __all__ = [
@@ -226,28 +225,30 @@ def stratify(clauses: list[Clause]) -> list[Stratum]:
     LogicError
         (``cyclic-negation``) When a predicate depends on its own negation.
     """
-    graph = nx.DiGraph()
+    nodes: dict[str, None] = {}
+    edges: dict[tuple[str, str], None] = {}
     negative: dict[tuple[str, str], Clause] = {}
     for clause in clauses:
         head = clause.head.predicate
-        graph.add_node(head)
+        nodes.setdefault(head)
         for literal in clause.body:
             if isinstance(literal, Atom):
-                graph.add_edge(literal.predicate, head)
+                edges.setdefault((literal.predicate, head))
             elif isinstance(literal, Negation):
-                graph.add_edge(literal.atom.predicate, head)
+                edges.setdefault((literal.atom.predicate, head))
                 negative.setdefault((literal.atom.predicate, head), clause)
-    condensed = nx.condensation(graph)
-    members = condensed.graph["mapping"]
+    # Our own components (semiotics.logic.order): importing networkx here cost every start a fifth of a second.
+    components = components_in_order(nodes, edges)
+    members = {node: k for k, component in enumerate(components) for node in component}
     for (body, head), clause in negative.items():
         if members[body] == members[head]:
-            _raise_cycle(clauses, graph, members, clause, body, head)
+            _raise_cycle(clauses, list(edges), members, clause, body, head)
     by_head: dict[str, list[int]] = {}
     for i, clause in enumerate(clauses):
         by_head.setdefault(clause.head.predicate, []).append(i)
     strata: list[Stratum] = []
-    for component in nx.topological_sort(condensed):
-        predicates = frozenset(condensed.nodes[component]["members"])
+    for component in components:
+        predicates = frozenset(component)
         rules = tuple(i for p in sorted(predicates) for i in by_head.get(p, []))
         if rules:
             strata.append(Stratum(predicates, tuple(sorted(rules))))
@@ -255,13 +256,10 @@ def stratify(clauses: list[Clause]) -> list[Stratum]:
 
 
 def _raise_cycle(
-    clauses: list[Clause], graph: nx.DiGraph, members: dict[str, int], clause: Clause, body: str, head: str
+    clauses: list[Clause], edges: list[tuple[str, str]], members: dict[str, int], clause: Clause, body: str, head: str
 ) -> None:
     component = {n for n, c in members.items() if c == members[body]}
-    try:
-        path = nx.shortest_path(graph.subgraph(component), head, body)
-    except nx.NetworkXNoPath:  # pragma: no cover - same component implies a path
-        path = [head]
+    path = shortest_path([(a, b) for a, b in edges if a in component and b in component], head, body)
     cycle = [body, *path]
     places = [
         f"  {c.head.predicate} at {c.position}" for c in clauses

@@ -231,8 +231,27 @@ class Interpretation:
         """
         if isinstance(atom, str):
             atom = parse_atom(atom)
+        names, out = self.rows(atom)
+        out.sort(key=lambda r: tuple(_sort_key(v) for v in r))
+        return [dict(zip(names, row, strict=True)) for row in out]
+
+    def rows(self, atom: Atom | str) -> tuple[list[str], list[tuple[Any, ...]]]:
+        """The atom's variable names, and the distinct tuples of their values for
+        which it holds, in the order the facts were derived (unsorted: for large answers).
+
+        Examples
+        --------
+        >>> from semiotics import load
+        >>> evaluate(load("p(b). p(a).")).rows("p(?x)")
+        (['x'], [('b',), ('a',)])
+        """
+        if isinstance(atom, str):
+            atom = parse_atom(atom)
         self._check_predicate(atom)
         names = list(dict.fromkeys(atom.named_variables()))
+        relation = self.db.relations.get(atom.predicate)
+        if relation is not None and len(names) == len(atom.args) and all(isinstance(a, Var) for a in atom.args):
+            return names, list(relation.rows)  # distinct variables only: the relation's rows, as they are
         seen: set[tuple[Any, ...]] = set()
         out: list[tuple[Any, ...]] = []
         for _, binding in ground_atoms(self.db, atom):
@@ -240,8 +259,7 @@ class Interpretation:
             if row not in seen:
                 seen.add(row)
                 out.append(row)
-        out.sort(key=lambda r: tuple(_sort_key(v) for v in r))
-        return [dict(zip(names, row, strict=True)) for row in out]
+        return names, out
 
     # ---- provenance -----------------------------------------------------------
     def _ground(self, atom: Atom | str | Fact) -> Fact:

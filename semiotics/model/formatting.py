@@ -83,6 +83,7 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
         f"actions {exp.actions}",
         f"counting {exp.counting}",
         f"meaning {exp.meaning}",
+        f"smooth {exp.smooth}",
     ]
     return lines
 

@@ -17,6 +17,7 @@ from semiotics.errors import (
     SemioticsError,
     SignReferenceError,
 )
+from semiotics.files import decode_source
 from semiotics.grammar.parser import parse
 from semiotics.grammar.syntax import (
     Block,
@@ -83,13 +84,13 @@ def read_statements(
                 f"cannot include '{statement.path}': no such file ({target})",
                 statement.position,
             )
-        try:
-            included_text = target.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as err:
-            raise SignReferenceError(
-                f"cannot read '{statement.path}': {err}", statement.position
-            ) from None
         shown = os.path.relpath(target) if not os.path.isabs(statement.path) else str(target)
+        try:
+            included_text = decode_source(target.read_bytes(), shown)
+        except OSError as err:
+            raise SignReferenceError(
+                f"cannot read '{statement.path}': {err.strerror or err}", statement.position
+            ) from None
         sub, sub_files = read_statements(
             included_text, shown, target.parent, (*stack, target)
         )

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-from semiotics.errors import SemioticsError, SignReferenceError
+from semiotics.errors import ConfigurationError, SemioticsError, SignReferenceError
+from semiotics.files import decode_source
 from semiotics.grammar.syntax import Clause, Query
 from semiotics.model.loader import build_model_parts, read_statements
 from semiotics.model.settings import did_you_mean
@@ -137,7 +139,11 @@ class Model:
 
 
 def _looks_like_path(value: str) -> bool:
-    return "\n" not in value and value.strip().endswith(".sign") and "{" not in value
+    """A one-line string with no character a statement needs, that has a file's shape."""
+    text = value.strip()
+    if not text or "\n" in text or any(c in text for c in '{}()"#;'):
+        return False
+    return text.endswith(".sign") or "/" in text or "\\" in text or re.search(r"\.[A-Za-z0-9]+$", text) is not None
 
 
 def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Model:
@@ -148,6 +154,8 @@ def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Mo
     path_or_text
         A path (``os.PathLike``, or a one-line string ending in ``.sign``) or
         the text itself. Includes in a text resolve from the working directory.
+        A string that looks like a path to another kind of file (``"x.txt"``)
+        is an error rather than text: pass a ``Path`` to read such a file.
     name
         The file name used in messages for a text (default ``<string>``).
 
@@ -160,6 +168,8 @@ def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Mo
     SemioticsError
         A subclass for each kind of problem; :class:`~semiotics.errors.ErrorGroup`
         when several were found.
+    ConfigurationError
+        For a string that looks like a path but does not end in ``.sign``.
 
     Examples
     --------
@@ -169,15 +179,20 @@ def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Mo
     >>> [str(f) for f in model.facts if f.predicate == "slot"]
     ['slot(b, S1, 0)']
     """
+    if not isinstance(path_or_text, os.PathLike) and _looks_like_path(str(path_or_text)) \
+            and not str(path_or_text).strip().endswith(".sign"):
+        raise ConfigurationError(
+            f"'{path_or_text}' looks like a path, but not to a .sign file; it was not read as text",
+            None, "pass a pathlib.Path to read a file with another name, or the statements themselves")
     if isinstance(path_or_text, os.PathLike) or _looks_like_path(str(path_or_text)):
         path = Path(path_or_text)
         shown = os.fspath(path_or_text)
         try:
-            text = path.read_text(encoding="utf-8")
+            text = decode_source(path.read_bytes(), shown)
         except FileNotFoundError:
             raise SignReferenceError(f"{shown}: no such file") from None
-        except (OSError, UnicodeDecodeError) as err:
-            raise SemioticsError(f"{shown}: cannot read: {err}") from None
+        except OSError as err:
+            raise SemioticsError(f"{shown}: cannot read: {err.strerror or err}") from None
         statements, files = read_statements(
             text, shown, path.resolve().parent, (path.resolve(),)
         )

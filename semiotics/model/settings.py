@@ -293,6 +293,7 @@ EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "actions": lambda s: {"actions": _choice(s, ("by_name", "by_move"))},
     "counting": lambda s: {"counting": _choice(s, ("visited", "nonzero"))},
     "meaning": lambda s: {"meaning": _choice(s, ("on", "off"))},
+    "smooth": lambda s: {"smooth": _positive(s)},
 }
 
 _REPEATABLE = {"compare"}

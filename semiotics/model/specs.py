@@ -180,7 +180,8 @@ class ExperimentSpec:
     relation's name), ``unmatched`` (``error`` or ``broadcast``), ``symmetry``
     (``none``, ``rotations``, ``reflections``, ``dihedral``) and ``actions``
     (``by_name`` or ``by_move``) choose how the source's states and actions
-    correspond to the target's.
+    correspond to the target's. ``smooth`` is the moving-average window (in
+    episodes) of the plotted curves; it changes no result.
     """
 
     name: str
@@ -202,6 +203,7 @@ class ExperimentSpec:
     counting: str = "visited"
     meaning: str = "on"
     rules: int = 20
+    smooth: int = 1
     position: Position | None = field(default=None, compare=False, repr=False)
 
 

@@ -29,7 +29,8 @@ from semiotics.network.actions import Actions, agent_actions
 if TYPE_CHECKING:
     from semiotics.logic.inference import Interpretation
 
-__all__ = ["Axis", "Mapping", "build_mapping", "alphabet", "relation_name", "RELATIONS", "ACTION_RELATIONS"]
+__all__ = ["Axis", "Mapping", "build_mapping", "alphabet", "relation_name", "check_relation", "RELATIONS",
+           "ACTION_RELATIONS"]
 
 
 @dataclass(frozen=True)
@@ -246,6 +247,31 @@ def relation_name(mapping: str, table: dict[str, str] = RELATIONS) -> str:
     return table.get(mapping, mapping)
 
 
+def check_relation(interpretation: Interpretation, mapping: str, table: dict[str, str] = RELATIONS,
+                   arity: int = 4) -> str:
+    """The relation of a mapping kind, once it is known to be defined with ``arity`` arguments.
+
+    Raises
+    ------
+    SignReferenceError
+        When no fact or rule defines the relation (the kinds are listed).
+    LogicError
+        When it has another arity.
+    """
+    from semiotics.errors import SignReferenceError
+
+    relation = relation_name(mapping, table)
+    found = interpretation.arities.get(relation)
+    kinds = ", ".join(table)
+    if found is None:
+        raise SignReferenceError(f"unknown correspondence '{mapping}': no fact or rule defines '{relation}'",
+                                 None, f"give {kinds}, or the name of a {arity}-ary relation of the file")
+    if found != arity:
+        raise LogicError(f"'{relation}' has {found} arguments; a correspondence has {arity}", None,
+                         f"give {kinds}, or the name of a {arity}-ary relation of the file")
+    return relation
+
+
 def _action_map(interpretation: Interpretation, relation: str, source: Actions, target: Actions) -> np.ndarray:
     matrix = np.zeros((len(target), len(source)), dtype=bool)
     for t_name, s_name in interpretation.facts(relation):
@@ -307,7 +333,8 @@ def build_mapping(interpretation: Interpretation, source: str, target: str, *,
                 f"'{sign.name}' is a problem-space agent (percept position): it has no sensors to match",
                 sign.position,
             )
-    relation = relation_name(mapping)
+    relation = check_relation(interpretation, mapping)
+    check_relation(interpretation, actions, ACTION_RELATIONS, 2)
     pairs = interpretation.query(f"{relation}({target}, ?t, {source}, ?s)")
     partners: dict[str, list[str]] = {}
     for pair in pairs:
@@ -315,38 +342,49 @@ def build_mapping(interpretation: Interpretation, source: str, target: str, *,
     source_axes = tuple(alphabet(interpretation, s) for s in source_sign.sensors)
     target_axes = tuple(alphabet(interpretation, s) for s in target_sign.sensors)
     target_to_source: list[int | None] = []
-    value_maps: list[np.ndarray | None] = []
+    missing: list[str] = []
     for axis in target_axes:
         where = target_sign.sensor_position(axis.sensor)
         found = sorted({s for s in partners.get(axis.sensor, []) if s in source_sign.sensors})
         if not found:
-            if unmatched == "broadcast":
-                target_to_source.append(None)
-                value_maps.append(None)
-                continue
-            raise LogicError(
-                f"target sensor '{axis.sensor}' of '{target}' has no corresponding sensor in '{source}'",
-                where,
-                f"the paper's transfer needs the target's sensors to be a subset of the source's; "
-                f"'{source}' has {', '.join(source_sign.sensors)} (or set 'unmatched broadcast')",
-            )
+            target_to_source.append(None)
+            if unmatched == "error":
+                missing.append(axis.sensor)
+            continue
         if len(found) > 1:
             raise LogicError(
                 f"target sensor '{axis.sensor}' of '{target}' corresponds to several sensors of "
                 f"'{source}': {', '.join(found)}",
                 where,
+                "correspondences must be one-to-one: each target sensor has at most one source partner",
             )
-        index = source_sign.sensors.index(found[0])
-        target_to_source.append(index)
-        value_maps.append(_value_map(interpretation, axis, source_axes[index], where))
-    matched = [s for s in target_to_source if s is not None]
-    if len(set(matched)) != len(matched):
-        raise LogicError(f"two sensors of '{target}' correspond to one sensor of '{source}'",
-                         target_sign.position)
+        target_to_source.append(source_sign.sensors.index(found[0]))
+    if missing:
+        listed = (f"'{missing[0]}'" if len(missing) == 1 else
+                  ", ".join(f"'{m}' ({target_sign.sensor_position(m)})" for m in missing))
+        raise LogicError(
+            f"target sensor{'s' * (len(missing) > 1)} {listed} of '{target}' "
+            f"{'have' if len(missing) > 1 else 'has'} no corresponding sensor in '{source}'",
+            target_sign.sensor_position(missing[0]),
+            f"the paper's transfer needs the target's sensors to be a subset of the source's; "
+            f"'{source}' has {', '.join(source_sign.sensors)} (or set 'unmatched broadcast')",
+        )
+    for s in sorted({s for s in target_to_source if s is not None}):
+        sharing = [t.sensor for t, p in zip(target_axes, target_to_source, strict=True) if p == s]
+        if len(sharing) > 1:
+            raise LogicError(
+                f"target sensors {' and '.join(repr(t) for t in sharing)} of '{target}' both correspond to "
+                f"sensor '{source_sign.sensors[s]}' of '{source}'",
+                target_sign.sensor_position(sharing[1]),
+                "correspondences must be one-to-one: each source sensor has at most one target partner",
+            )
+    value_maps = [None if s is None else
+                  _value_map(interpretation, axis, source_axes[s], target_sign.sensor_position(axis.sensor))
+                  for axis, s in zip(target_axes, target_to_source, strict=True)]
     source_to_target: list[int | None] = [None] * len(source_axes)
-    for t, s in enumerate(target_to_source):
-        if s is not None:
-            source_to_target[s] = t
+    for t, partner in enumerate(target_to_source):
+        if partner is not None:
+            source_to_target[partner] = t
     source_actions, target_actions = agent_actions(interpretation, source), agent_actions(interpretation, target)
     action_map = _action_map(interpretation, relation_name(actions, ACTION_RELATIONS), source_actions, target_actions)
     if not action_map.any():

@@ -1,0 +1,262 @@
+"""The command line's contract: every command, every option the README documents, runs.
+
+The list of commands comes from the parser (``semiotics.cli.COMMANDS``), so a
+new command without cases here fails :func:`test_every_command_has_cases`; the
+options come from the README's command table, so a documented option that no
+case runs fails :func:`test_every_documented_option_runs`. Each case runs the
+command on the files of ``examples/`` with a tiny budget and checks its exit
+status and its output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import subprocess
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from semiotics.cli import COMMANDS, build_parser, main
+from tests.conftest import ROOT
+
+EXAMPLES = ROOT / "examples"
+PAPER = str(EXAMPLES / "paper.sign")
+BEYOND = str(EXAMPLES / "beyond.sign")
+MEANING = str(EXAMPLES / "meaning.sign")
+TEAM = str(EXAMPLES / "team.sign")
+FIG4 = ("--experiment", "fig4", "--runs", "2", "--steps", "2000", "--episode", "1000")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One command line, its exit status and what its output must hold."""
+
+    argv: tuple[str, ...]
+    status: int = 0
+    expect: str | Callable[[str, str, Path], bool] = ""
+
+    def check(self, out: str, err: str, work: Path) -> bool:
+        if callable(self.expect):
+            return self.expect(out, err, work)
+        return self.expect in (out if self.status == 0 else err)
+
+
+def _png(path: str) -> Callable[[str, str, Path], bool]:
+    return lambda out, err, work: (work / path).read_bytes().startswith(b"\x89PNG")
+
+
+def _gif(path: str) -> Callable[[str, str, Path], bool]:
+    return lambda out, err, work: (work / path).read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def _json_answers(out: str, err: str, work: Path) -> bool:
+    data = json.loads(out)
+    return data[0]["query"] == "corresponds(typeB, ?t, typeA, ?s)" and len(data[0]["answers"]) == 5
+
+
+def _run_outputs(out: str, err: str, work: Path) -> bool:
+    d = work / "fresh" / "fig4"
+    names = {p.name for p in d.iterdir()}
+    return {"curves.csv", "metrics.json", "curves.png", "config.json", "tables"} <= names and "fig4" in out
+
+
+#: Cases per command: the argv after ``semiotics`` ({W} is the working directory with a run's outputs).
+CASES: dict[str, list[Case]] = {
+    "check": [
+        Case(("check", PAPER, BEYOND), 0, "beyond.sign: ok: 33 signs"),
+        Case(("check", "{W}/bad.sign"), 1, "bad.sign:1:6: error: unexpected '{'"),
+    ],
+    "graph": [
+        Case(("graph", PAPER), 0, "<graphml"),
+        Case(("graph", PAPER, "--format", "graphml", "-o", "{W}/g.graphml"), 0,
+             lambda o, e, w: b"<graphml" in (w / "g.graphml").read_bytes()),
+        Case(("graph", PAPER, "--format", "gexf"), 0, "<gexf"),
+        Case(("graph", PAPER, "--format", "json"), 0, '"nodes"'),
+        Case(("graph", PAPER, "--format", "dot", "--derived"), 0, "corresponds"),
+        Case(("graph", PAPER, "-o", "{W}/g.png"), 0, _png("g.png")),
+        Case(("graph", PAPER, "-o", "{W}/g.svg"), 1, "supported extensions: .graphml, .gexf, .json, .dot, .png"),
+    ],
+    "signs": [Case(("signs", PAPER), 0, "S1, S2, S3, S4, S5")],
+    "query": [
+        Case(("query", PAPER), 0, "query shares(typeB, typeA, ?x)."),
+        Case(("query", PAPER, "corresponds(typeB, ?t, typeA, ?s)", "--json"), 0, _json_answers),
+        Case(("query", PAPER, "corresponds(typeB, S2, typeA, S2)", "--explain"), 0, "by rule"),
+        Case(("query", PAPER, "corresponds(typeB, S6, typeA, S6)", "--whynot"), 0, "does not hold"),
+        Case(("query", BEYOND, "corresponds(compass, ?t, typeA, ?s)", "--mapping", "by_cell"), 0, "N   S2"),
+        Case(("query", BEYOND, "corresponds(compass, ?t, typeA, ?s)", "--explain", "--mapping", "by_cell"), 0,
+             "corresponds_by_cell(compass, N, typeA, S2)"),
+        Case(("query", PAPER, "action_corresponds(left, ?s)", "--actions", "by_move"), 0, "left"),
+        Case(("query", PAPER, "nothere(?x)"), 1, "unknown predicate 'nothere'"),
+        Case(("query", PAPER, "corresponds(typeB, ?t, typeA, ?s)", "--mapping", "nothere"), 1,
+             "unknown correspondence 'nothere'"),
+    ],
+    "generates": [
+        Case(("generates", PAPER, "--source", "typeA", "--target", "typeB", "--state", "@,F,0,0,0", "--limit", "2"),
+             0, "@,F,0,0,0,F,F,F,F\n@,F,0,0,0,F,F,F,#\n"),
+        Case(("generates", PAPER, "--source", "typeA", "--target", "typeB", "--state", "@,F,0,0,0", "--count"), 0,
+             "81\n"),
+        Case(("generates", PAPER, "--source", "typeA", "--target", "typeB", "--count"), 0,
+             "81 target states; 6561 source states in all (of 6561)"),
+        Case(("generates", BEYOND, "--source", "typeA", "--target", "compass", "--mapping", "by_cell",
+              "--actions", "by_move", "--state", "@,F,0,0,0", "--count"), 0, "81\n"),
+        Case(("generates", PAPER, "--source", "typeB", "--target", "typeA", "--unmatched", "broadcast",
+              "--state", "@,F,0,0,0,0,0,0,0", "--count"), 0, "1\n"),
+        Case(("generates", PAPER, "--source", "typeA", "--target", "typeB"), 1, "give --state"),
+    ],
+    "mapping": [
+        Case(("mapping", PAPER, "--source", "typeA", "--target", "typeB"), 0, "free source sensors"),
+        Case(("mapping", PAPER, "--source", "typeA", "--target", "typeB", "--explain"), 0, "by rule"),
+        Case(("mapping", BEYOND, "--source", "typeA", "--target", "compass", "--mapping", "by_cell",
+              "--actions", "by_move"), 0, "by corresponds_by_cell"),
+        Case(("mapping", PAPER, "--source", "typeB", "--target", "typeA", "--unmatched", "broadcast"), 0,
+             "no source sensor (broadcast"),
+        Case(("mapping", PAPER, "--source", "typeB", "--target", "typeA"), 1, "have no corresponding sensor"),
+        Case(("mapping", PAPER, "--source", "typeA", "--target", "typeB", "--mapping", "slot"), 1,
+             "'slot' has 3 arguments; a correspondence has 4"),
+    ],
+    "meaning": [
+        Case(("meaning", MEANING, "--agent", "carefulB", "--state", "@,#,0,0,0", "--explain"), 0, "cannot"),
+        Case(("meaning", MEANING, "--agent", "carefulB", "--world", "paper", "--json"), 0, lambda o, e, w: isinstance(json.loads(o), dict)),
+        Case(("meaning", MEANING, "--agent", "carefulB", "--world", "nothere"), 1, "unknown world 'nothere'"),
+        Case(("meaning", MEANING, "--agent", "carefulB", "--state", "@,X,0,0,0"), 1, "cannot read 'X'"),
+    ],
+    "render": [
+        Case(("render", PAPER, "--world", "paper"), 0, "#"),
+        Case(("render", PAPER, "--world", "paper", "--agent", "typeB", "--steps", "5", "--seed", "3",
+              "-o", "{W}/w.png"), 0, _png("w.png")),
+        Case(("render", PAPER, "--world", "paper", "--agent", "typeA", "--view", "-o", "{W}/v.png"), 0, _png("v.png")),
+        Case(("render", PAPER, "--world", "paper", "--agent", "typeB", "--table", "{W}/results/fig4/tables/target.npz",
+              "--run", "1", "--steps", "4", "--fps", "5", "-o", "{W}/a.gif"), 0, _gif("a.gif")),
+        Case(("render", PAPER, "--world", "paper", "--agent", "typeB", "--table",
+              "{W}/results/fig4/tables/target.npz", "-o", "{W}/b.png"), 1, "choose one with --run K"),
+        Case(("render", PAPER, "--world", "paper", "--view"), 1, "--view draws one state"),
+        Case(("render", PAPER, "--world", "paper", "--view", "-o", "{W}/v.gif"), 1, "does not apply to a .gif"),
+        Case(("render", PAPER, "--world", "paper", "--fps", "5", "-o", "{W}/f.png"), 1, "--fps applies to a .gif"),
+        Case(("render", PAPER, "--world", "paper", "-o", "{W}/w.jpg"), 1, "supported extensions: .png, .gif"),
+    ],
+    "run": [
+        Case(("run", PAPER, *FIG4, "--seed", "5", "--out", "{W}/fresh", "--save-tables", "--jobs", "1"), 0,
+             _run_outputs),
+        Case(("run", PAPER, *FIG4, "--out", "{W}/results", "--resume", "--save-tables", "-q"), 0,
+             lambda o, e, w: o == "" and (w / "results" / "fig4" / "metrics.json").is_file()),
+        Case(("run", PAPER, "--experiment", "nothere", "--out", "{W}/none"), 1, "unknown experiment 'nothere'"),
+        Case(("run", PAPER, *FIG4[:4], "--steps", "1500", "--out", "{W}/none"), 1, "not a whole number of episodes"),
+        Case(("run", PAPER, *FIG4, "--out", "{W}/bad.sign/res"), 1, "cannot make the output directory"),
+    ],
+    "team": [
+        Case(("team", TEAM, "-e", "pair", "--runs", "2", "--steps", "1000", "--seed", "1", "-o", "{W}/team", "-q"), 0,
+             lambda o, e, w: (w / "team" / "pair" / "curves.csv").is_file()),
+        Case(("team", TEAM, "-e", "nothere", "-o", "{W}/team"), 1, "nothere"),
+    ],
+    "plot": [
+        Case(("plot", "{W}/results/fig4", "-o", "{W}/p.png"), 0, _png("p.png")),
+        Case(("plot", "{W}/results/fig4", "--smooth", "2"), 0,
+             lambda o, e, w: o.startswith(f"{w}/results/fig4/curves.png: curves of source, target, baseline")),
+        Case(("plot", "{W}/results/fig4", "--smooth", "0", "-o", "{W}/p0.png"), 1, "--smooth must be >= 1"),
+        Case(("plot", "{W}/results/fig4", "{W}/results/fig4", "-o", "{W}/o.png"), 0, _png("o.png")),
+        Case(("plot", "{W}/results/fig4", "-o", "{W}/p.svg"), 1, "supported extensions: .png"),
+    ],
+    "report": [
+        Case(("report", "{W}/results/fig4"), 0, "| metric | target | baseline |"),
+        Case(("report", "{W}/results/fig4", "--format", "text"), 0, "transfer ratio"),
+        Case(("report", "{W}/results/fig4", "--format", "markdown"), 0, "**fig4**"),
+        Case(("report", "{W}/nothere"), 1, "cannot read"),
+    ],
+    "transfer": [
+        Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table",
+              "{W}/results/fig4/tables/source.npz", "--method", "weighted", "--learner", "greedy", "--seed", "1",
+              "--world", "paper", "-o", "{W}/t.npz"), 0, "typeB table (2, 1, 3, 3, 3, 3, 5) from typeA (weighted)"),
+        Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table", "{W}/nothere.npz",
+              "-o", "{W}/t2.npz"), 1, "no such table file"),
+    ],
+    "experience": [
+        Case(("experience", PAPER, "--agent", "typeA", "--table", "{W}/results/fig4/tables/source.npz", "--run", "1",
+              "facts"), 0, "value(typeA, "),
+        Case(("experience", PAPER, "--agent", "typeA", "--table", "{W}/results/fig4/tables/source.npz",
+              "rules", "--max-rules", "3"), 0, "prefer("),
+        Case(("experience", PAPER, "--agent", "typeA", "--table", "{W}/results/fig4/tables/source.npz", "--run", "9",
+              "facts"), 1, "run"),
+    ],
+    "format": [
+        Case(("format", PAPER), 0, "experiment fig4 {"),
+        Case(("format", PAPER, "-o", "{W}/f.sign"), 0, lambda o, e, w: "sign typeA" in (w / "f.sign").read_text()),
+    ],
+}
+
+
+def _parser_commands() -> list[str]:
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return list(sub.choices)
+
+
+def _readme_rows() -> dict[str, set[str]]:
+    """Each command of the README's command table, and the options its row documents."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Command line", 1)[1].split("\n## ", 1)[0]
+    rows: dict[str, set[str]] = {}
+    for line in section.splitlines():
+        match = re.match(r"\| `semiotics (\w+)([^`]*)`", line)
+        if match:
+            rows[match.group(1)] = set(re.findall(r"(?<![\w-])(--[a-z][a-z-]*|-[a-z])\b", match.group(2)))
+    return rows
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    """A directory with one tiny run's outputs (tables saved) and a bad file."""
+    w = tmp_path_factory.mktemp("contract")
+    (w / "bad.sign").write_text("sign {\n")
+    assert main(["run", PAPER, *FIG4, "--out", str(w / "results"), "--save-tables", "-q"]) == 0
+    return w
+
+
+def test_every_command_has_cases():
+    assert _parser_commands() == [c.name for c in COMMANDS]
+    assert sorted(CASES) == sorted(c.name for c in COMMANDS)
+
+
+def test_every_command_is_in_the_readme():
+    assert sorted(_readme_rows()) == sorted(c.name for c in COMMANDS)
+
+
+@pytest.mark.parametrize("command", sorted(_readme_rows()))
+def test_every_documented_option_runs(command):
+    exercised = {arg for case in CASES[command] if case.status == 0 for arg in case.argv}
+    missing = _readme_rows()[command] - exercised
+    assert not missing, f"'semiotics {command}' documents {sorted(missing)} but no succeeding case runs them"
+
+
+@pytest.mark.parametrize("case", [c for cases in CASES.values() for c in cases], ids=lambda c: " ".join(c.argv)[:70])
+def test_case(case, work, capsys):
+    argv = [a.replace("{W}", str(work)) for a in case.argv]
+    try:
+        status = main(argv)
+    except SystemExit as exit_:
+        status = int(exit_.code or 0)
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err
+    assert status == case.status, err
+    assert case.check(out, err, work), (out[-2000:], err[-2000:])
+
+
+@pytest.mark.parametrize("command", [c.name for c in COMMANDS])
+def test_every_command_help_exits_0(command, capsys):
+    with pytest.raises(SystemExit) as info:
+        main([command, "--help"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out.startswith(f"usage: semiotics {command}")
+
+
+@pytest.mark.parametrize("flag", ["--help", "-h"])
+def test_top_level_help_exits_0(flag):
+    proc = subprocess.run([sys.executable, "-m", "semiotics", flag], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for command in COMMANDS:
+        assert command.name in proc.stdout
