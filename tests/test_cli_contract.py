@@ -173,6 +173,8 @@ CASES: dict[str, list[Case]] = {
               "--world", "paper", "-o", "{W}/t.npz"), 0, "typeB table (2, 1, 3, 3, 3, 3, 5) from typeA (weighted)"),
         Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table", "{W}/nothere.npz",
               "-o", "{W}/t2.npz"), 1, "no such table file"),
+        Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table",
+              "{W}/results/fig4/tables/source.npz", "-o", "{W}/t.txt"), 1, "supported extensions: .npz"),
     ],
     "experience": [
         Case(("experience", PAPER, "--agent", "typeA", "--table", "{W}/results/fig4/tables/source.npz", "--run", "1",

@@ -337,6 +337,9 @@ def _transfer(args: argparse.Namespace) -> int:
     from semiotics.model import load
     from semiotics.worlds.rng import run_seeds
 
+    if Path(args.output).suffix.lower() != ".npz":
+        raise ConfigurationError(f"cannot write '{args.output}': a table is an .npz file", None,
+                                 "supported extensions: .npz")
     model = load(Path(args.file))
     if not model.worlds and args.world is None:
         raise ConfigurationError(f"{args.file} has no world block; the agents' alphabets need one")
