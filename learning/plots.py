@@ -156,11 +156,14 @@ def read_curves_csv(path: str | Path) -> tuple[tuple[str, ...], np.ndarray]:
         parts = line.split(",")
         try:
             arm, run, episode, food = parts[0], int(parts[1]), int(parts[2]), float(parts[3])
-            if len(parts) != 4 or run < 0 or episode < 1:
+            if len(parts) != 4 or run < 0 or episode < 1 or not np.isfinite(food) or food < 0:
                 raise ValueError
         except (ValueError, IndexError):
-            raise DataError(f"bad row {line!r}: expected ARM,RUN,EPISODE,FOOD", Position(shown, number, 1)) from None
+            raise DataError(f"bad row {line!r}: expected ARM,RUN,EPISODE,FOOD (food a number >= 0)",
+                            Position(shown, number, 1)) from None
         rows.setdefault(arm, {}).setdefault(run, {})[episode] = food
+    if not rows:
+        raise DataError("no curves: the file has a header and no rows", Position(shown, 1, 1))
     arms = tuple(rows)
     runs = max(max(r) for r in rows.values()) + 1
     episodes = max(max(e) for r in rows.values() for e in r.values())

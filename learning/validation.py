@@ -144,8 +144,12 @@ def _check_table(spec: ExperimentSpec, observer: Any) -> None:
 def raise_all(errors: list[SemioticsError]) -> None:
     """Raise the one error of the list, or an ErrorGroup of several (nothing for none)."""
     flat: list[SemioticsError] = []
+    seen: set[str] = set()
     for err in errors:
-        flat.extend(err.errors if isinstance(err, ErrorGroup) else [err])
+        for one in err.errors if isinstance(err, ErrorGroup) else [err]:
+            if one.render() not in seen:  # an override's error is the same for every experiment
+                seen.add(one.render())
+                flat.append(one)
     if len(flat) == 1:
         raise flat[0]
     if flat:

@@ -72,6 +72,8 @@ def decode_source(data: bytes, file: str) -> str:
              ^
     save the file as UTF-8
     """
+    if data.startswith(b"\xef\xbb\xbf"):  # a byte-order mark, as some editors write: not text
+        data = data[3:]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as err:

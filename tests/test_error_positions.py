@@ -49,3 +49,30 @@ def test_a_path_object_with_another_suffix_is_read(tmp_path):
 def test_text_is_still_text():
     assert [s.name for s in load('sign food { name "F" }').signs][-1] == "food"
     assert load("") is not None
+
+
+def test_a_byte_order_mark_is_not_text(tmp_path):
+    path = tmp_path / "bom.sign"
+    path.write_bytes(b"\xef\xbb\xbfis_a(a, b).\n")
+    assert [str(f) for f in load(path).facts if f.predicate == "is_a"] == ["is_a(a, b)"]
+
+
+@pytest.mark.parametrize(("text", "where", "message"), [
+    ("arm,run,episode,food\n", 1, "no curves"),
+    ("arm,run,episode,food\nx,0,1,nan\n", 2, "bad row"),
+    ("arm,run,episode,food\nx,0,1,5\nx,0,2,-1\n", 3, "bad row"),
+])
+def test_bad_curves_files_are_positioned(tmp_path, capsys, text, where, message):
+    (tmp_path / "e").mkdir()
+    (tmp_path / "e" / "curves.csv").write_text(text)
+    assert main(["plot", str(tmp_path / "e"), "-o", str(tmp_path / "p.png")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(f"{tmp_path / 'e' / 'curves.csv'}:{where}:1: error: {message}")
+    assert not (tmp_path / "p.png").exists()
+
+
+def test_a_bad_override_is_reported_once(capsys):
+    from tests.conftest import PAPER
+
+    assert main(["run", str(PAPER), "--episode", "0"]) == 1
+    assert capsys.readouterr().err == "error: episode must be positive, not 0\n"
