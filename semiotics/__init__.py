@@ -15,7 +15,7 @@ from semiotics.errors import (
 )
 from semiotics.model import Model, load
 from semiotics.model.specs import ArmSpec, ExperimentSpec, Fact, InitSpec, LearnerSpec, Sign, WorldSpec
-from semiotics.version import __version__
+from semiotics.version import package_version as _package_version
 
 __all__ = [
     "load",
@@ -36,3 +36,9 @@ __all__ = [
     "ErrorGroup",
     "__version__",
 ]
+
+
+def __getattr__(name: str) -> str:
+    if name == "__version__":  # read on first use (see semiotics.version)
+        return _package_version()
+    raise AttributeError(f"module 'semiotics' has no attribute '{name}'")

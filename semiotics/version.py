@@ -2,17 +2,34 @@
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
+import functools
+from typing import Any
 
-__all__ = ["DISTRIBUTION", "__version__", "source_commit"]
+__all__ = ["DISTRIBUTION", "__version__", "package_version", "source_commit"]  # noqa: F822 (module __getattr__)
 
 #: The distribution's name in the package index (the import name is ``semiotics``).
 DISTRIBUTION = "semiotic-worlds"
 
-try:
-    __version__ = version(DISTRIBUTION)
-except PackageNotFoundError:  # pragma: no cover - a source tree that was never installed
-    __version__ = "unknown"
+
+@functools.lru_cache(maxsize=1)
+def package_version() -> str:
+    """The installed distribution's version ("unknown" for a source tree never installed).
+
+    Read on first use: importing ``importlib.metadata`` costs every start of
+    the command line a noticeable share of its time.
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(DISTRIBUTION)
+    except PackageNotFoundError:  # pragma: no cover - a source tree that was never installed
+        return "unknown"
+
+
+def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        return package_version()
+    raise AttributeError(f"module 'semiotics.version' has no attribute '{name}'")
 
 
 def source_commit() -> str | None:

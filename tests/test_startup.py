@@ -8,7 +8,7 @@ import pytest
 from tests.conftest import PAPER, ROOT
 
 # (lark imports interegular when it is installed, as with the test extras; it is not a dependency.)
-HEAVY = ("networkx", "numpy", "matplotlib", "scipy", "numba")
+HEAVY = ("networkx", "numpy", "matplotlib", "scipy", "numba", "importlib.metadata", "tqdm")
 
 PROBE = """
 import sys
@@ -36,3 +36,14 @@ def test_check_of_a_file_without_experiments_imports_none_of_them(tmp_path):
 @pytest.mark.parametrize("argv", [["signs", str(PAPER)], ["query", str(PAPER)], ["format", str(PAPER)]])
 def test_commands_over_the_model_and_the_logic_need_no_numerics(argv):
     assert _loaded(argv) == (0, "[]")
+
+
+def test_the_version_is_read_when_asked_for(capsys):
+    from semiotics import __version__
+    from semiotics.cli import main
+    from semiotics.version import package_version
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out == f"semiotics {package_version()}\n" == f"semiotics {__version__}\n"

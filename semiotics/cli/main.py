@@ -20,7 +20,7 @@ from semiotics.cli import (
 )
 from semiotics.cli.output import Command
 from semiotics.errors import SemioticsError
-from semiotics.version import __version__
+from semiotics.version import package_version
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -30,13 +30,22 @@ COMMANDS: tuple[Command, ...] = (*model_commands.COMMANDS, *logic_commands.COMMA
 
 
 
+class _Version(argparse.Action):
+    """``--version``: the distribution's metadata is read only when asked for."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: object,
+                 option_string: str | None = None) -> None:
+        sys.stdout.write(f"semiotics {package_version()}\n")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every command."""
     parser = argparse.ArgumentParser(
         prog="semiotics",
         description="Sign-based world models: parse, query, infer, and run transfer experiments.",
     )
-    parser.add_argument("--version", action="version", version=f"semiotics {__version__}")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for cmd in COMMANDS:
