@@ -9,6 +9,7 @@ place in the file, with the place of the sign or setting that caused it.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -43,8 +44,10 @@ def _placed(err: SemioticsError, spec: ExperimentSpec, where: Position | None) -
             notes += [f"    {line.expandtabs(1).rstrip()}", "    " + " " * max(err.position.column - 1, 0) + "^"]
     if err.hint:
         notes.append(err.hint)
-    placed = type(err).__new__(type(err))
-    SemioticsError.__init__(placed, f"experiment '{spec.name}': {message}", where, "\n".join(notes) or None)
+    placed = copy.copy(err)  # the same kind of error, moved to the experiment's setting
+    placed.message = f"experiment '{spec.name}': {message}"
+    placed.args = (placed.message,)
+    placed.position, placed.hint = where, "\n".join(notes) or None
     return placed
 
 
