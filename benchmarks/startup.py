@@ -46,6 +46,14 @@ def wall(argv: list[str], repeats: int) -> float:
     return statistics.median(times)
 
 
+# As a plain `pip install` has it: interegular (test extra, for lark's strict check) absent.
+PLAIN = """
+import sys
+sys.modules["interegular"] = None  # import fails, as when it is not installed
+from semiotics.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
 BUILD = """
 import time
 from lark import Lark
@@ -84,10 +92,12 @@ def main() -> None:
         wall([sys.executable, "-m", "semiotics", "check", str(file)], 2)  # warm the caches (pyc, disk)
         python = wall([sys.executable, "-c", "pass"], args.repeats)
         now = wall([sys.executable, "-m", "semiotics", "check", str(file)], args.repeats)
+        plain = wall([sys.executable, "-c", PLAIN, "check", str(file)], args.repeats)
         before = wall([sys.executable, "-c", BEFORE, "check", str(file)], args.repeats)
     build, load = first_time(BUILD, max(args.repeats // 3, 3)), first_time(LOAD, max(args.repeats // 3, 3))
     print(f"python -m semiotics check (one-line file), median of {args.repeats} runs:")
     print(f"  now (tables loaded, lazy imports):                 {now:.3f} s")
+    print(f"  now, without interegular (a plain pip install):    {plain:.3f} s")
     print(f"  with the old start-up work (strict build, nx, np): {before:.3f} s")
     print(f"  python -c pass, for scale:                         {python:.3f} s")
     print("the parser alone, first time in a fresh process, median:")
