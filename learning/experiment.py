@@ -28,7 +28,7 @@ import zipfile
 import zlib
 from collections.abc import Callable
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -37,10 +37,12 @@ import numpy as np
 from semiotics.errors import ConfigurationError, DataError, SemioticsError
 from semiotics.files import atomic_write_bytes, atomic_write_text, cannot_write, ensure_directory
 from semiotics.learning.budget import check_budget, check_footprint
+from semiotics.learning.experience import rules_transfer
 from semiotics.learning.metrics import arm_metrics, compare_arms
 from semiotics.learning.tables import load_table, save_table
 from semiotics.learning.train import Budget, Result, initial_tables, train
 from semiotics.learning.transfer import aggregate, symmetrize, transfer
+from semiotics.learning.validation import mapping_options, validate_experiment
 from semiotics.limits import INT64_MAX
 from semiotics.logic.inference import evaluate
 from semiotics.model.settings import check_limit
@@ -54,7 +56,8 @@ from semiotics.worlds.rng import phase_seed, run_seeds
 if TYPE_CHECKING:
     from semiotics.model import Model
 
-__all__ = ["run_experiment", "ExperimentResult", "ExperimentInterrupted", "OVERRIDABLE"]
+__all__ = ["run_experiment", "resolve_experiment", "validate_experiment", "ExperimentResult",
+           "ExperimentInterrupted", "OVERRIDABLE"]
 
 #: Settings a caller (or the CLI) may override.
 OVERRIDABLE = ("runs", "steps", "seed", "episode")
@@ -114,6 +117,17 @@ def _resolve(model: Model, name: str, overrides: dict[str, Any]) -> ExperimentSp
     return resolved
 
 
+def resolve_experiment(model: Model, name: str, **overrides: Any) -> ExperimentSpec:
+    """The experiment ``name`` with the overrides :data:`OVERRIDABLE` applied (None keeps the file's value).
+
+    Raises
+    ------
+    ConfigurationError
+        For an unknown override or a value out of range.
+    """
+    return _resolve(model, name, overrides)
+
+
 def _file_hash(model: Model) -> str:
     digest = hashlib.sha256()
     for file in model.files:
@@ -139,29 +153,40 @@ def _tables_hash(spec: ExperimentSpec) -> dict[str, str]:
             raise DataError(f"{arm.table}: cannot read the table: {err.strerror or err}", arm.position) from None
         out[arm.table] = digest.hexdigest()
     return out
+def _plain(obj: Any) -> Any:
+    """A spec as JSON data; a position as ``FILE:LINE:COL`` (never the source text it keeps)."""
+    if isinstance(obj, Position):
+        return str(obj)
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _plain(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(x) for x in obj]
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
+    return str(obj)
 
 
 def _config(model: Model, spec: ExperimentSpec) -> dict[str, Any]:
+    import platform
+
     import numba
 
-    from semiotics.version import __version__
-
-    def plain(obj: Any) -> Any:
-        data = asdict(obj)
-        data.pop("position", None)
-        return json.loads(json.dumps(data, default=str))
+    from semiotics.version import __version__, source_commit
 
     arms = [spec.source, spec.target, *spec.compare]
     return {
-        "experiment": plain(spec),
-        "world": plain(model.world(spec.world)),
-        "learners": {arm.learner: plain(model.learner(arm.learner)) for arm in arms},
+        "experiment": _plain(spec),
+        "world": _plain(model.world(spec.world)),
+        "learners": {arm.learner: _plain(model.learner(arm.learner)) for arm in arms},
         "seeds": {"seed": spec.seed, "source": [spec.seed, 0], "target_and_baseline": [spec.seed, 1],
                   "compare": [[spec.seed, 2 + j] for j in range(len(spec.compare))]},
         "files": list(model.files),
         "file_sha256": _file_hash(model),
         "tables_sha256": _tables_hash(spec),
-        "versions": {"semiotics": __version__, "numpy": np.__version__, "numba": numba.__version__},
+        "versions": {"semiotics": __version__, "python": platform.python_version(), "numpy": np.__version__,
+                     "numba": numba.__version__, "git_commit": source_commit()},
     }
 
 
@@ -174,26 +199,38 @@ def _arms(spec: ExperimentSpec) -> tuple[str, ...]:
 class _Plan:
     """Everything fixed for the whole experiment: observers, mapping, seeds, sources."""
 
-    def __init__(self, model: Model, spec: ExperimentSpec, jobs: int, batch: int | None = None) -> None:
+    def __init__(self, model: Model, spec: ExperimentSpec, jobs: int, interpretation: Any,
+                 batch: int | None = None) -> None:
         self.model, self.spec, self.jobs = model, spec, jobs
         self.pool: Any = None  # one process pool for every train() call of the experiment
         world = model.world(spec.world)
         self.world = world
         # One interpretation of the model serves every observer, the mapping and the symmetries.
-        interpretation = evaluate(model)
         meaning = spec.meaning == "on"  # 'meaning off': the ablation, every action everywhere
         self.source_obs = build_observer(interpretation, spec.source.agent, world, meaning=meaning)
         self.target_obs = build_observer(interpretation, spec.target.agent, world, meaning=meaning)
         self.compare_obs = [build_observer(interpretation, arm.agent, world, meaning=meaning) for arm in spec.compare]
         check_footprint(spec, self.source_obs, self.target_obs, self.compare_obs, jobs, batch)
-        self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, mapping=spec.mapping,
-                                     unmatched=spec.unmatched, actions=spec.actions)
+        self.mapping = build_mapping(interpretation, spec.source.agent, spec.target.agent, **mapping_options(spec))
         self.images = [(i.axes, i.actions) for i in symmetry_images(interpretation, spec.source.agent, spec.symmetry)]
         self.source_seeds = run_seeds(phase_seed(spec.seed, 0), max(spec.runs, spec.aggregate))
         self.target_seeds = run_seeds(phase_seed(spec.seed, 1), spec.runs)
         self.compare_seeds = [run_seeds(phase_seed(spec.seed, 2 + j), spec.runs) for j in range(len(spec.compare))]
         self.target_init = model.learner(spec.target.learner)
         self.shared: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # q, counts, curves
+        self.on_steps: Callable[[int], None] | None = None
+
+    def tick(self) -> Callable[[int], None] | None:
+        """A ``train`` progress callback that reports the env-steps each finished run took."""
+        report = self.on_steps
+        if report is None:
+            return None
+        finished = [0]
+
+        def tick(done: int) -> None:
+            report((done - finished[0]) * self.spec.steps)
+            finished[0] = done
+        return tick
 
     def fixed_source(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The source used by every run (shared, aggregate or from a file), or None."""
@@ -216,7 +253,8 @@ class _Plan:
     def _train(self, observer: Observer, learner: str, runs: int, seeds: list[np.random.SeedSequence],
                start: np.ndarray | None = None) -> Result:
         budget = Budget(self.spec.steps, runs, self.spec.episode)
-        return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool)
+        return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool,
+                     progress=self.tick())
 
     def batch(self, a: int, b: int, keep_tables: bool) -> list[dict[str, np.ndarray]]:
         """Run the runs a..b-1 of every arm."""
@@ -242,6 +280,13 @@ class _Plan:
             q_i, c_i = source_q[i], source_counts[i]
             if self.images:  # pool the experience with its symmetric images
                 q_i, c_i = symmetrize(q_i, c_i, self.images)
+            if spec.transfer == "rules":
+                start_i, kept, dropped = rules_transfer(q_i, c_i, self.mapping, spec.rules, init[i].reshape(shape),
+                                                        source_mask=self.source_obs.allowed,
+                                                        target_mask=self.target_obs.allowed)
+                starts.append(start_i)
+                out[i]["rules_kept_dropped"] = np.array([kept, dropped], dtype=np.int64)
+                continue
             starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting,
                                    source_mask=self.source_obs.allowed, target_mask=self.target_obs.allowed))
         start = np.stack(starts)
@@ -338,6 +383,7 @@ def run_experiment(
     resume: bool = False,
     save_tables: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    on_steps: Callable[[int], None] | None = None,
     batch: int | None = None,
     strict: bool = False,
     warn: Callable[[str], None] | None = None,
@@ -364,12 +410,18 @@ def run_experiment(
         Refuse (a :class:`~semiotics.errors.DataError`) a run file that fails
         the checks instead of computing it again.
     progress
-        Called with (runs done, runs in all).
+        Called with (runs done, runs in all), at the start and after each batch of runs.
+    on_steps
+        Called with the env-steps of every arm's runs as they finish (for a
+        progress bar's rate and remaining time).
     overrides
         ``runs``, ``steps``, ``seed``, ``episode``.
 
     Raises
     ------
+    SemioticsError
+        Whatever :func:`~semiotics.learning.validation.validate_experiment`
+        finds, before anything is trained or written.
     ExperimentInterrupted
         On Ctrl-C, after keeping the completed runs.
     ConfigurationError
@@ -381,6 +433,9 @@ def run_experiment(
         file that fails its checks.
     """
     spec = _resolve(model, name, overrides)
+    # Everything is compiled (and a bad file refused) before any directory is made.
+    interpretation = evaluate(model)
+    validate_experiment(interpretation, spec)
     config = _config(model, spec)
     arms = _arms(spec)
     directory = Path(out) / spec.name if out is not None else None
@@ -388,7 +443,8 @@ def run_experiment(
     key = _checkpoint_key(config, save_tables)
     lock = _lock(directory) if directory is not None else None
     try:
-        plan = _Plan(model, spec, jobs, batch)
+        plan = _Plan(model, spec, jobs, interpretation, batch)
+        plan.on_steps = on_steps
         done = _checkpoints(spec, plan, runs_dir, key, resume, strict, save_tables, warn)
         size = batch or max(4 * jobs, 8)
         if jobs > 1:
@@ -458,6 +514,8 @@ def _expected_arrays(spec: ExperimentSpec, plan: _Plan, save_tables: bool) -> di
         shapes[f"curve_{arm}"] = (episodes,)
         if save_tables:
             shapes[f"q_{arm}"] = shapes[f"counts_{arm}"] = (*observer.shape, len(observer.actions))
+    if spec.transfer == "rules":  # the source's rules kept and dropped in the run
+        shapes["rules_kept_dropped"] = (2,)
     return shapes
 
 
@@ -596,6 +654,11 @@ def _finish(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Pl
             metrics[arm] = {k: v.as_dict() for k, v in arm_metrics(result_arms[arm], threshold).items()}
             if arm != "source":
                 metrics[f"{arm}_vs_baseline"] = compare_arms(result_arms[arm], result_arms["baseline"])
+    if spec.transfer == "rules":  # how many of the source's rules reached the target, per run
+        kept_dropped = np.stack([done[i]["rules_kept_dropped"] for i in range(spec.runs)])
+        metrics["rules"] = {"kept": kept_dropped[:, 0].tolist(), "dropped": kept_dropped[:, 1].tolist(),
+                            "mean_kept": float(kept_dropped[:, 0].mean()),
+                            "mean_dropped": float(kept_dropped[:, 1].mean())}
     tables: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     if save_tables:
         for arm in arms:
@@ -629,7 +692,8 @@ def _write_outputs(result: ExperimentResult, directory: Path, plan: _Plan) -> No
     atomic_write_text(directory / "curves.csv", curves_csv(result))
     atomic_write_text(directory / "metrics.json", json.dumps(result.metrics, indent=2, sort_keys=True) + "\n")
     atomic_write_text(directory / "config.json", json.dumps(result.config, indent=2, sort_keys=True) + "\n")
-    atomic_write_bytes(directory / "curves.png", curves_png(result.arms, result.curves, title_of(result)))
+    atomic_write_bytes(directory / "curves.png", curves_png(result.arms, result.curves, title_of(result),
+                                                            smooth=result.spec.smooth))
     for arm, (q, counts) in result.tables.items():
         if arm not in ("source", "target", "baseline"):
             continue
@@ -641,13 +705,7 @@ def _write_outputs(result: ExperimentResult, directory: Path, plan: _Plan) -> No
 
 
 def title_of(result: ExperimentResult) -> str:
-    """The plot title: the experiment's name and settings."""
-    s = result.spec
-    sources = f"aggregate {s.aggregate}" if s.sources == "aggregate" else s.sources
-    extra = "".join(f", {k} {v}" for k, v in (("mapping", s.mapping), ("unmatched", s.unmatched),
-                                              ("symmetry", s.symmetry), ("actions", s.actions),
-                                              ("counting", s.counting), ("meaning", s.meaning))
-                    if v != {"mapping": "by_name", "unmatched": "error", "symmetry": "none", "actions": "by_name",
-                             "counting": "visited", "meaning": "on"}[k])
-    return (f"{s.name}: {s.source.agent} with {s.source.learner} -> {s.target.agent} with {s.target.learner}, "
-            f"transfer {s.transfer}, sources {sources}{extra}\n{s.runs} runs x {s.steps:,} steps, episode {s.episode}, seed {s.seed}")
+    """The plot title: the experiment's name and settings (as ``semiotics plot`` redraws it)."""
+    from semiotics.learning.plots import experiment_title
+
+    return experiment_title(_plain(result.spec))

@@ -24,7 +24,7 @@ import numpy as np
 from semiotics.errors import ConfigurationError, DataError
 from semiotics.network.mapping import Mapping
 
-__all__ = ["transfer", "aggregate", "symmetrize", "image_of", "METHODS"]
+__all__ = ["transfer", "experience", "aggregate", "symmetrize", "image_of", "METHODS"]
 
 METHODS = ("average", "weighted")
 
@@ -126,6 +126,29 @@ def transfer(q: np.ndarray, counts: np.ndarray, mapping: Mapping, method: str = 
         seen = seen & np.asarray(target_mask, dtype=bool).reshape(target_shape)
     out[seen] = summed[seen] / total[seen]
     return out
+
+
+def experience(q: np.ndarray, counts: np.ndarray, mapping: Mapping,
+               source_mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The numerator and denominator of Eq. 6 for every target entry: ``sum c Q``
+    and ``sum c`` over the source entries it generates (target-shaped), so a
+    caller can pool them with other experience (see :mod:`semiotics.learning.team`).
+
+    Examples
+    --------
+    >>> from semiotics import load
+    >>> from semiotics.logic import evaluate
+    >>> from semiotics.network.mapping import build_mapping
+    >>> m = build_mapping(evaluate(load("examples/paper.sign")), "typeA", "typeB")
+    >>> c = np.zeros(m.source_shape + (5,), int); c[0, 0, 0, 0, 0, 0, 0, 0, 0, 2] = 3
+    >>> sums, totals = experience(np.full(c.shape, 0.5), c, m)
+    >>> float(sums[0, 0, 0, 0, 0, 2]), float(totals[0, 0, 0, 0, 0, 2])
+    (1.5, 3.0)
+    """
+    weight = np.asarray(counts, dtype=np.float64)
+    if source_mask is not None:
+        weight = weight * np.asarray(source_mask, dtype=bool).reshape(weight.shape)
+    return _contract(np.asarray(q, dtype=np.float64) * weight, mapping), _contract(weight, mapping)
 
 
 def aggregate(q: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

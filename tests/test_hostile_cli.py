@@ -154,7 +154,8 @@ def test_query_json_is_always_valid_json(capsys, tmp_path):
 def test_max_facts_on_the_command_line(capsys, tmp_path):
     path = write(tmp_path / "p.sign", "pair(?x, ?y) :- n(?x), n(?y).\n" + "".join(f"n({i}).\n" for i in range(300)))
     code, _, err = run(capsys, "query", path, "pair(1, ?y)", "--max-facts", "5000")
-    assert code == 1 and f"{path}:1:1: error: rule pair(?x, ?y)" in err and "the limit is 5000" in err
+    assert code == 1 and f"{path}:1:1: error: fact budget exceeded" in err and "more than max_facts=5000" in err
+    assert "rule pair(?x, ?y) :- n(?x), n(?y)." in err and "--max-facts N" in err
     code, out, _ = run(capsys, "query", path, "pair(1, ?y)", "--max-facts", "200000")
     assert code == 0 and len(out.splitlines()) == 303
 
@@ -214,3 +215,15 @@ def test_two_real_writers_on_one_folder(capsys, tmp_path):
         os.kill(first.pid, signal.SIGCONT)
         out, err = first.communicate(timeout=300)
     assert first.returncode == 0, err
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--steps", "1000000000000000"], "'steps' 1000000000000000 is above the limit max_steps"),
+    (["--runs", "1000000000"], "'runs' 1000000000 is above the limit max_runs"),
+    (["--seed", "99999999999999999999999"], "seed must fit in 64 bits"),
+])
+def test_team_flags_beyond_the_limits_fail_before_any_work(capsys, tmp_path, flags, message):
+    team = ROOT / "examples" / "team.sign"
+    code, _, err = run(capsys, "team", team, "-o", tmp_path, "-q", *flags)
+    assert code == 1 and message in err
+    assert list(tmp_path.iterdir()) == []

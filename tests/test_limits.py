@@ -128,8 +128,10 @@ def test_the_fact_budget_names_the_rule_its_position_and_the_count():
     with pytest.raises(LogicError) as info:
         evaluate(model, max_facts=100_000)
     error = info.value
-    assert error.message.startswith("rule pair(?x, ?y) :- n(?x), n(?y). derived more facts than the budget: ")
-    assert "100001 facts reached, the limit is 100000" in error.message
+    assert error.code == "fact-budget"
+    assert error.message.startswith("fact budget exceeded: ")
+    assert error.message.endswith("facts (more than max_facts=100000) while evaluating the rule "
+                                  "pair(?x, ?y) :- n(?x), n(?y).")
     assert str(error.position) == "pairs.sign:1:1"
     assert "--max-facts" in error.hint
     assert len(evaluate(model, max_facts=1_000_000).query("pair(1, ?y)")) == 600
@@ -138,14 +140,14 @@ def test_the_fact_budget_names_the_rule_its_position_and_the_count():
 def test_the_fact_budget_also_bounds_recursive_rules():
     text = "next(?x, ?y) :- n(?x), n(?y), ?x < ?y.\npath(?x, ?y) :- next(?x, ?y).\n" \
            "path(?x, ?z) :- path(?x, ?y), next(?y, ?z).\n" + "".join(f"n({i}).\n" for i in range(300))
-    with pytest.raises(LogicError, match="derived more facts than the budget"):
+    with pytest.raises(LogicError, match="fact budget exceeded"):
         evaluate(load(text), max_facts=50_000, provenance=False)
 
 
 def test_the_fact_budget_defaults_to_the_limit_in_force():
     model = load(PAIRS)
     with use_limits(Limits(max_facts=10_000)):
-        with pytest.raises(LogicError, match="the limit is 10000"):
+        with pytest.raises(LogicError, match=r"more than max_facts=10000\)"):
             evaluate(model)
 
 

@@ -11,17 +11,33 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from semiotics.cli import learning_commands, logic_commands, model_commands
+from semiotics.cli import (
+    experience_commands,
+    learning_commands,
+    logic_commands,
+    model_commands,
+    team_commands,
+)
 from semiotics.cli.output import Command
 from semiotics.errors import SemioticsError
 from semiotics.limits import Limits, use_limits
-from semiotics.version import __version__
+from semiotics.version import package_version
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: Every command, in the order ``semiotics --help`` lists them.
-COMMANDS: tuple[Command, ...] = (*model_commands.COMMANDS, *logic_commands.COMMANDS, *learning_commands.COMMANDS)
+COMMANDS: tuple[Command, ...] = (*model_commands.COMMANDS, *logic_commands.COMMANDS, *learning_commands.COMMANDS,
+                                 *experience_commands.COMMANDS, *team_commands.COMMANDS)
 
+
+
+class _Version(argparse.Action):
+    """``--version``: the distribution's metadata is read only when asked for."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: object,
+                 option_string: str | None = None) -> None:
+        sys.stdout.write(f"semiotics {package_version()}\n")
+        parser.exit()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="semiotics",
         description="Sign-based world models: parse, query, infer, and run transfer experiments.",
     )
-    parser.add_argument("--version", action="version", version=f"semiotics {__version__}")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for cmd in COMMANDS:

@@ -29,11 +29,13 @@ def _check(args: argparse.Namespace) -> int:
         try:
             model = load(Path(file))
             interpretation = evaluate(model, provenance=False)  # safety, stratification, arities
-            from semiotics.learning.budget import check_experiment
+            if model.experiments:  # (the budget module imports numpy and numba: only when needed)
+                from semiotics.learning.budget import check_experiment
 
-            for spec in model.experiments:  # the limits a run would pass, before it runs
-                check_experiment(interpretation, spec)
+                for spec in model.experiments:  # the limits a run would pass, before it runs
+                    check_experiment(interpretation, spec)
             meanings = _meanings(interpretation)
+            _check_compiles(model, interpretation)
         except SemioticsError as err:
             sys.stderr.write(err.render() + "\n")
             status = 1
@@ -50,11 +52,22 @@ def _check(args: argparse.Namespace) -> int:
 
 def _meanings(interpretation: Any) -> list[str]:
     """Evaluate every agent's meaning (errors raise); one summary line each, warnings written."""
+    from semiotics.errors import LogicError
+
+    if not interpretation.require_model().signs_of_kind("agent") and \
+            not any(sign.meaning for sign in interpretation.require_model().signs):
+        return []  # nothing to evaluate: skip importing the network stage (numpy)
+    from semiotics.network.actions import agent_actions
     from semiotics.network.meaning import agent_meaning, check_permits, meaning_rules, undefined_in_meaning
 
     model = interpretation.require_model()
     lines = []
+    for sign in model.signs:
+        if sign.meaning and sign.kind != "agent":
+            raise LogicError(f"'{sign.name}' is an {sign.kind} sign: only an agent sign's meaning is evaluated",
+                             sign.meaning[0].position or sign.position, "move the rules into an agent sign")
     for sign in model.signs_of_kind("agent"):
+        agent_actions(interpretation, sign.name)  # every agent has actions, each with one move
         if not meaning_rules(interpretation, sign.name):
             continue
         if sign.coordinates and not model.worlds:
@@ -74,6 +87,21 @@ def _meanings(interpretation: Any) -> list[str]:
     return lines
 
 
+def _check_compiles(model: Any, interpretation: Any) -> None:
+    """What ``run`` would compile for every experiment, short of training."""
+    if not model.experiments:
+        return  # nothing more to compile; skip importing the learning stage
+    from semiotics.learning.validation import raise_all, validate_experiment
+
+    errors: list[SemioticsError] = []
+    for spec in model.experiments:
+        try:
+            validate_experiment(interpretation, spec)
+        except SemioticsError as err:
+            errors.append(err)
+    raise_all(errors)
+
+
 # ---- graph ---------------------------------------------------------------------
 
 _GRAPH_FORMATS = ("graphml", "gexf", "json", "dot", "png")
@@ -84,6 +112,22 @@ def _graph_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=_GRAPH_FORMATS, help="default: from -o's extension, else graphml")
     p.add_argument("-o", "--output", metavar="OUT", help="output file (default: standard output)")
     p.add_argument("--derived", action="store_true", help="include the facts the rules derive (dashed)")
+
+
+def _graph_format(given: str | None, output: str | None) -> str:
+    """The format: ``--format``, else ``-o``'s extension; an unknown extension is an error."""
+    if output is None or output == "-":
+        return given or "graphml"
+    suffix = Path(output).suffix.lstrip(".").lower()
+    supported = ", ".join(f".{f}" for f in _GRAPH_FORMATS)
+    if given is None:
+        if suffix not in _GRAPH_FORMATS:
+            raise ConfigurationError(f"cannot tell the format of '{output}' from its extension",
+                                     None, f"supported extensions: {supported}; or give --format")
+        return suffix
+    if suffix in _GRAPH_FORMATS and suffix != given:
+        raise ConfigurationError(f"--format {given} disagrees with the extension of '{output}'")
+    return given
 
 
 def _serialise(graph: Any, fmt: str, title: str) -> bytes | str:
@@ -110,10 +154,7 @@ def _serialise(graph: Any, fmt: str, title: str) -> bytes | str:
 def _graph(args: argparse.Namespace) -> int:
     from semiotics.model import load
 
-    fmt = args.format
-    if fmt is None:
-        suffix = Path(args.output).suffix.lstrip(".").lower() if args.output else ""
-        fmt = suffix if suffix in _GRAPH_FORMATS else "graphml"
+    fmt = _graph_format(args.format, args.output)
     if fmt == "png" and (args.output is None or args.output == "-") and sys.stdout.isatty():
         raise ConfigurationError("a png goes to a file: add -o OUT.png")
     model = load(Path(args.file))

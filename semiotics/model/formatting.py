@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from semiotics.model.specs import ExperimentSpec, LearnerSpec, Sign, WorldSpec
+from semiotics.model.specs import ExperimentSpec, LearnerSpec, Sign, TeamSpec, WorldSpec
 
 if TYPE_CHECKING:
     from semiotics.model import Model
@@ -71,7 +71,7 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
     lines += [f"compare {arm}" for arm in exp.compare]
     sources = f"aggregate {exp.aggregate}" if exp.sources == "aggregate" else exp.sources
     lines += [
-        f"transfer {exp.transfer}",
+        f"transfer rules {exp.rules}" if exp.transfer == "rules" else f"transfer {exp.transfer}",
         f"steps {exp.steps}",
         f"runs {exp.runs}",
         f"episode {exp.episode}",
@@ -83,8 +83,16 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
         f"actions {exp.actions}",
         f"counting {exp.counting}",
         f"meaning {exp.meaning}",
+        f"smooth {exp.smooth}",
     ]
     return lines
+
+
+def _team(team: TeamSpec) -> list[str]:
+    lines = [f"world {team.world}"] + [f"agent {arm}" for arm in team.agents]
+    if team.share:
+        lines.append(f"share every {team.share}")
+    return lines + [f"steps {team.steps}", f"runs {team.runs}", f"episode {team.episode}", f"seed {team.seed}"]
 
 
 def _block(kind: str, name: str, settings: list[str]) -> str:
@@ -117,6 +125,8 @@ def format_model(model: Model) -> str:
         chunks.append(_block("learner", learner.name, _learner(learner)))
     for exp in model.experiments:
         chunks.append(_block("experiment", exp.name, _experiment(exp)))
+    for team in model.teams:
+        chunks.append(_block("experiment", team.name, _team(team)))
     return "\n\n".join(chunks) + "\n"
 
 

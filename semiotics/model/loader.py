@@ -18,6 +18,7 @@ from semiotics.errors import (
     SemioticsError,
     SignReferenceError,
 )
+from semiotics.files import decode_source
 from semiotics.grammar.parser import parse
 from semiotics.grammar.syntax import (
     Block,
@@ -31,15 +32,18 @@ from semiotics.grammar.syntax import (
     SensorList,
     SignDecl,
     Statement,
+    Var,
 )
 from semiotics.limits import current_limits, how_to_raise
 from semiotics.model.settings import (
     did_you_mean,
     experiment_from_block,
+    is_team_block,
     learner_from_block,
+    team_from_block,
     world_from_block,
 )
-from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
+from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, TeamSpec, WorldSpec
 
 __all__ = ["read_statements", "read_source", "build_model_parts", "sign_facts", "raise_collected"]
 
@@ -62,7 +66,10 @@ def read_source(path: Path, shown: str, position: Position | None = None) -> str
     ConfigurationError
         For a file larger than the limit ``max_file_bytes``.
     SemioticsError
-        For a file that cannot be read or is not UTF-8 text.
+        For a file that cannot be read.
+    SignSyntaxError
+        For a file that is not UTF-8 text (at the first bad byte, by
+        :func:`semiotics.files.decode_source`).
     """
     limit = current_limits().max_file_bytes
     try:
@@ -84,12 +91,7 @@ def read_source(path: Path, shown: str, position: Position | None = None) -> str
             f"{shown} is larger than the limit of {limit} bytes for a .sign file", position,
             how_to_raise("max_file_bytes"),
         )
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise SemioticsError(
-            f"{shown}: not UTF-8 text (byte {err.start} cannot be decoded)", position
-        ) from None
+    return decode_source(data, shown)
 
 
 def _inside(path: Path, folder: Path) -> bool:
@@ -432,6 +434,32 @@ def _check_world(world: WorldSpec, signs: dict[str, Sign], errors: list[Semiotic
         )
 
 
+def _check_team(spec: TeamSpec, signs: dict[str, Sign], worlds: dict[str, WorldSpec],
+                learners: dict[str, LearnerSpec], errors: list[SemioticsError]) -> None:
+    """A team experiment's names, each error at the line that wrote it."""
+    if spec.world not in worlds:
+        errors.append(SignReferenceError(f"experiment '{spec.name}' names unknown world '{spec.world}'",
+                                         spec.position, did_you_mean(spec.world, worlds)))
+    agents = [s.name for s in signs.values() if s.kind == "agent"]
+    for arm in spec.agents:
+        sign = signs.get(arm.agent)
+        if sign is None or sign.kind != "agent":
+            errors.append(SignReferenceError(
+                f"experiment '{spec.name}' names unknown agent '{arm.agent}'" if sign is None
+                else f"experiment '{spec.name}': '{arm.agent}' is not an agent (it is an {sign.kind} sign)",
+                arm.position, did_you_mean(arm.agent, agents)))
+        if arm.learner not in learners:
+            errors.append(SignReferenceError(f"experiment '{spec.name}' names unknown learner '{arm.learner}'",
+                                             arm.position, did_you_mean(arm.learner, learners)))
+    world = worlds.get(spec.world)
+    members = sum(arm.count for arm in spec.agents)
+    if world is not None and members + world.food > world.width * world.height - world.obstacles:
+        errors.append(ConfigurationError(
+            f"experiment '{spec.name}': {members} agents and {world.food} food items do not fit in world "
+            f"'{world.name}' ({world.width * world.height - world.obstacles} free cells)",
+            spec.agents[-1].position if spec.agents else spec.position))
+
+
 def _check_experiment(
     spec: ExperimentSpec,
     signs: dict[str, Sign],
@@ -476,9 +504,10 @@ def _check_clause(clause: Clause, errors: list[SemioticsError]) -> None:
         if names:
             errors.append(
                 LogicError(
-                    f"a fact cannot have variables: '?{names[0]}' in {clause.head}",
+                    f"a fact cannot have variables: '{next(a for a in clause.head.args if isinstance(a, Var))}' in {clause.head}",
                     clause.head.position,
                     "write a constant, or give the clause a body that binds it",
+                    code="fact-with-variables",
                 )
             )
 
@@ -500,6 +529,7 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
     worlds: dict[str, WorldSpec] = {}
     learners: dict[str, LearnerSpec] = {}
     experiments: dict[str, ExperimentSpec] = {}
+    teams: dict[str, TeamSpec] = {}
     first_block: dict[tuple[str, str], Position | None] = {}
     for statement in statements:
         if isinstance(statement, SignDecl):
@@ -532,6 +562,10 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
                 worlds[statement.name] = world_from_block(statement, errors)
             elif statement.kind == "learner":
                 learners[statement.name] = learner_from_block(statement, errors)
+            elif is_team_block(statement):
+                team = team_from_block(statement, errors)
+                if team is not None:
+                    teams[statement.name] = team
             else:
                 spec = experiment_from_block(statement, errors)
                 if spec is not None:
@@ -541,6 +575,8 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
         _check_world(world, signs, errors)
     for experiment in experiments.values():
         _check_experiment(experiment, signs, worlds, learners, errors)
+    for team in teams.values():
+        _check_team(team, signs, worlds, learners, errors)
     raise_collected(errors)
     facts = sign_facts(signs.values())
     for clause in clauses:
@@ -554,5 +590,6 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
         "worlds": tuple(worlds.values()),
         "learners": tuple(learners.values()),
         "experiments": tuple(experiments.values()),
+        "teams": tuple(teams.values()),
         "facts": tuple(facts),
     }

@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-from semiotics.errors import SignReferenceError
+from semiotics.errors import ConfigurationError, SignReferenceError
 from semiotics.grammar.syntax import Clause, Query
 from semiotics.model.loader import build_model_parts, read_source, read_statements
 from semiotics.model.settings import did_you_mean
-from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, WorldSpec
+from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, TeamSpec, WorldSpec
 
 __all__ = ["Model", "load"]
 
@@ -46,6 +47,7 @@ class Model:
     experiments: tuple[ExperimentSpec, ...]
     facts: tuple[Fact, ...] = field(compare=False, repr=False)
     files: tuple[str, ...] = field(default=(), compare=False)
+    teams: tuple[TeamSpec, ...] = ()
 
     # ---- look-ups -------------------------------------------------------
     @cached_property
@@ -86,7 +88,7 @@ class Model:
         if sign.kind != "agent":
             agents = [s.name for s in self.signs_of_kind("agent")]
             raise SignReferenceError(
-                f"'{name}' is not an agent (it is an {sign.kind} sign)",
+                f"'{name}' is not an agent (it is {'an' if sign.kind[0] in 'aeiou' else 'a'} {sign.kind} sign)",
                 None,
                 "agents: " + ", ".join(agents) if agents else None,
             )
@@ -115,6 +117,10 @@ class Model:
         """The experiment block called ``name``."""
         return self._named(self.experiments, name, "experiment")  # type: ignore[no-any-return]
 
+    def team(self, name: str) -> TeamSpec:
+        """The team experiment (an experiment block with agent lines) called ``name``."""
+        return self._named(self.teams, name, "team experiment")  # type: ignore[no-any-return]
+
     def summary(self) -> dict[str, int]:
         """Counts of what the file holds, as ``semiotics check`` prints them."""
         return {
@@ -127,12 +133,16 @@ class Model:
             "worlds": len(self.worlds),
             "learners": len(self.learners),
             "experiments": len(self.experiments),
-        }
+        } | ({"team experiments": len(self.teams)} if self.teams else {})
 
 
 
 def _looks_like_path(value: str) -> bool:
-    return "\n" not in value and value.strip().endswith(".sign") and "{" not in value
+    """A one-line string with no character a statement needs, that has a file's shape."""
+    text = value.strip()
+    if not text or "\n" in text or any(c in text for c in '{}()"#;'):
+        return False
+    return text.endswith(".sign") or "/" in text or "\\" in text or re.search(r"\.[A-Za-z0-9]+$", text) is not None
 
 
 def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Model:
@@ -143,6 +153,8 @@ def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Mo
     path_or_text
         A path (``os.PathLike``, or a one-line string ending in ``.sign``) or
         the text itself. Includes in a text resolve from the working directory.
+        A string that looks like a path to another kind of file (``"x.txt"``)
+        is an error rather than text: pass a ``Path`` to read such a file.
     name
         The file name used in messages for a text (default ``<string>``).
 
@@ -155,6 +167,8 @@ def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Mo
     SemioticsError
         A subclass for each kind of problem; :class:`~semiotics.errors.ErrorGroup`
         when several were found.
+    ConfigurationError
+        For a string that looks like a path but does not end in ``.sign``.
 
     Examples
     --------
@@ -164,6 +178,11 @@ def load(path_or_text: str | os.PathLike[str], *, name: str | None = None) -> Mo
     >>> [str(f) for f in model.facts if f.predicate == "slot"]
     ['slot(b, S1, 0)']
     """
+    if not isinstance(path_or_text, os.PathLike) and _looks_like_path(str(path_or_text)) \
+            and not str(path_or_text).strip().endswith(".sign"):
+        raise ConfigurationError(
+            f"'{path_or_text}' looks like a path, but not to a .sign file; it was not read as text",
+            None, "pass a pathlib.Path to read a file with another name, or the statements themselves")
     if isinstance(path_or_text, os.PathLike) or _looks_like_path(str(path_or_text)):
         path = Path(path_or_text)
         text = read_source(path, os.fspath(path_or_text))

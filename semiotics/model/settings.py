@@ -14,13 +14,24 @@ from typing import Any
 from semiotics.errors import ConfigurationError, SemioticsError
 from semiotics.grammar.syntax import Block, Call, Const, Setting, SettingValue, Text, Word
 from semiotics.limits import FLOAT_LIMIT, current_limits, how_to_raise
-from semiotics.model.specs import ArmSpec, ExperimentSpec, InitSpec, LearnerSpec, WorldSpec
+from semiotics.model.specs import (
+    ArmSpec,
+    ExperimentSpec,
+    InitSpec,
+    LearnerSpec,
+    TeamArmSpec,
+    TeamSpec,
+    WorldSpec,
+)
 from semiotics.positions import Position
 
 __all__ = [
     "world_from_block",
     "learner_from_block",
     "experiment_from_block",
+    "team_from_block",
+    "is_team_block",
+    "TEAM_SETTINGS",
     "WORLD_SETTINGS",
     "LEARNER_SETTINGS",
     "EXPERIMENT_SETTINGS",
@@ -284,12 +295,25 @@ def _sources(setting: Setting) -> dict[str, Any]:
     )
 
 
+def _transfer(setting: Setting) -> dict[str, Any]:
+    """``transfer average``, ``transfer weighted`` or ``transfer rules [N]``."""
+    if setting.values and _word(setting, 0, "average, weighted or rules [N]") == "rules":
+        if len(setting.values) == 1:
+            return {"transfer": "rules"}
+        _arity(setting, 2, "rules [N]")
+        n = _integer(setting, 1)
+        if n < 0:
+            raise ConfigurationError(f"'rules' needs N >= 0, not {n}", _pos(setting.values[1]))
+        return {"transfer": "rules", "rules": n}
+    return {"transfer": _choice(setting, ("average", "weighted", "rules"))}
+
+
 EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "world": lambda s: {"world": _single_word(s, "a world name")},
     "source": lambda s: {"source": _arm(s)},
     "target": lambda s: {"target": _arm(s)},
     "compare": lambda s: {"compare": _arm(s)},
-    "transfer": lambda s: {"transfer": _choice(s, ("average", "weighted"))},
+    "transfer": lambda s: _transfer(s),
     "steps": lambda s: {"steps": _positive(s, "max_steps")},
     "runs": lambda s: {"runs": _positive(s, "max_runs")},
     "episode": lambda s: {"episode": _positive(s)},
@@ -301,6 +325,7 @@ EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "actions": lambda s: {"actions": _choice(s, ("by_name", "by_move"))},
     "counting": lambda s: {"counting": _choice(s, ("visited", "nonzero"))},
     "meaning": lambda s: {"meaning": _choice(s, ("on", "off"))},
+    "smooth": lambda s: {"smooth": _positive(s)},
 }
 
 _REPEATABLE = {"compare"}
@@ -401,3 +426,90 @@ def check_episodes(steps: int, episode: int, position: Position | None = None) -
             f"{steps} steps in episodes of {episode} make {episodes} episodes, above the limit "
             f"max_episodes = {bound}", position, "make the episodes longer, or " + how_to_raise("max_episodes"),
         )
+
+
+# ---- team experiment (an experiment block with agent lines) -----------------------
+
+def _team_arm(setting: Setting) -> TeamArmSpec:
+    usage = "agent AGENT with LEARNER [x COUNT]"
+    values = setting.values
+    if len(values) not in (3, 5) or not (isinstance(values[1], Const) and values[1].value == "with"):
+        raise ConfigurationError(f"'agent' is written {usage}", setting.position)
+    agent, learner = _word(setting, 0, "an agent name"), _word(setting, 2, "a learner name")
+    count = 1
+    if len(values) == 5:
+        if not (isinstance(values[3], Const) and values[3].value == "x"):
+            raise ConfigurationError(f"'agent' is written {usage}", _pos(values[3]))
+        count_value = values[4]
+        if not (isinstance(count_value, Const) and isinstance(count_value.value, int)
+                and not isinstance(count_value.value, bool)) or count_value.value <= 0:
+            raise ConfigurationError(f"the count after 'x' must be a positive integer, not {count_value}",
+                                     _pos(count_value))
+        count = count_value.value
+    return TeamArmSpec(agent, learner, count, setting.position)
+
+
+def _share(setting: Setting) -> dict[str, Any]:
+    usage = "share every STEPS"
+    values = setting.values
+    if len(values) != 2 or not (isinstance(values[0], Const) and values[0].value == "every"):
+        raise ConfigurationError(f"'share' is written {usage}", setting.position)
+    steps = _integer(setting, 1)
+    if steps <= 0:
+        raise ConfigurationError(f"'share every' needs a positive number of steps, not {steps}",
+                                 _pos(values[1]))
+    return {"share": steps}
+
+
+TEAM_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
+    "world": lambda s: {"world": _single_word(s, "a world name")},
+    "agent": lambda s: {"agents": _team_arm(s)},
+    "share": _share,
+    "steps": lambda s: {"steps": _positive(s, "max_steps")},
+    "runs": lambda s: {"runs": _positive(s, "max_runs")},
+    "episode": lambda s: {"episode": _positive(s)},
+    "seed": lambda s: {"seed": _non_negative(s)},
+}
+
+
+def is_team_block(block: Block) -> bool:
+    """An experiment block with ``agent`` lines is a team experiment."""
+    return block.kind == "experiment" and any(s.key == "agent" for s in block.settings)
+
+
+def team_from_block(block: Block, errors: list[SemioticsError]) -> TeamSpec | None:
+    """Read a team experiment block; None when its world is missing."""
+    values: dict[str, Any] = {}
+    arms: list[TeamArmSpec] = []
+    seen: dict[str, Setting] = {}
+    for setting in block.settings:
+        if setting.key not in TEAM_SETTINGS:
+            hint = did_you_mean(setting.key, TEAM_SETTINGS) or "valid settings: " + ", ".join(TEAM_SETTINGS)
+            errors.append(ConfigurationError(f"unknown setting '{setting.key}' in team experiment '{block.name}' "
+                                             "(an experiment with agent lines)", setting.position, hint))
+            continue
+        if setting.key in seen and setting.key != "agent":
+            errors.append(ConfigurationError(
+                f"'{setting.key}' is set twice in experiment '{block.name}' (first at line {_line(seen[setting.key])})",
+                setting.position))
+            continue
+        seen[setting.key] = setting
+        try:
+            parsed = TEAM_SETTINGS[setting.key](setting)
+        except ConfigurationError as err:
+            errors.append(err)
+            continue
+        if setting.key == "agent":
+            arms.append(parsed["agents"])
+        else:
+            values.update(parsed)
+    if "world" not in values:
+        errors.append(ConfigurationError(f"experiment '{block.name}' needs 'world'",
+                                         block.name_position or block.position))
+        return None
+    team = TeamSpec(block.name, agents=tuple(arms), position=block.position, **values)
+    try:
+        check_episodes(team.steps, team.episode, block.name_position or block.position)
+    except ConfigurationError as err:
+        errors.append(err)
+    return team
