@@ -18,10 +18,11 @@ run.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
@@ -49,7 +50,10 @@ if TYPE_CHECKING:
     from semiotics.model import Model
 
 __all__ = ["run_experiment", "resolve_experiment", "validate_experiment", "ExperimentResult",
-           "ExperimentInterrupted", "OVERRIDABLE"]
+           "ExperimentInterrupted", "OVERRIDABLE", "run_range", "open_runs", "save_run", "Overrides"]
+
+#: Overrides of any block's settings: ``{"KIND.NAME.SETTING": value}`` or ``["KIND.NAME.SETTING=VALUE"]``.
+Overrides = Mapping[str, Any] | Sequence[str]
 
 #: Settings a caller (or the CLI) may override.
 OVERRIDABLE = ("runs", "steps", "seed", "episode")
@@ -86,9 +90,14 @@ class ExperimentResult:
     tables: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
     def arm(self, name: str) -> np.ndarray:
-        """The curves of one arm, NaN-padded runs dropped: (runs, episodes)."""
-        data = self.curves[self.arms.index(name)]
-        return data[~np.isnan(data).all(axis=1)]
+        """The curves of one arm, NaN-padded runs and episodes dropped: (runs, episodes)."""
+        return _trimmed(self.curves[self.arms.index(name)])
+
+
+def _trimmed(data: np.ndarray) -> np.ndarray:
+    """Curves (runs, episodes) without the all-NaN runs and episodes of padding."""
+    data = data[~np.isnan(data).all(axis=1)]
+    return data[:, ~np.isnan(data).all(axis=0)]
 
 
 def _resolve(model: Model, name: str, overrides: dict[str, Any]) -> ExperimentSpec:
@@ -213,14 +222,14 @@ class _Plan:
             self.shared = (table.q, table.counts, np.zeros((0, 0)))
         elif spec.sources in ("shared", "aggregate"):
             k = 1 if spec.sources == "shared" else spec.aggregate
-            result = self._train(self.source_obs, spec.source.learner, k, self.source_seeds[:k])
+            result = self._train(self.source_obs, spec.source.learner, k, self.source_seeds[:k], steps=spec.source_budget)
             q, counts = aggregate(result.q, result.counts) if k > 1 else (result.q[0], result.counts[0])
             self.shared = (q, counts, result.food.astype(np.float64))
         return self.shared
 
     def _train(self, observer: Observer, learner: str, runs: int, seeds: list[np.random.SeedSequence],
-               start: np.ndarray | None = None) -> Result:
-        budget = Budget(self.spec.steps, runs, self.spec.episode)
+               start: np.ndarray | None = None, steps: int | None = None) -> Result:
+        budget = Budget(steps or self.spec.steps, runs, self.spec.episode)
         return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool,
                      progress=self.tick())
 
@@ -230,7 +239,7 @@ class _Plan:
         fixed = self.fixed_source()
         out: list[dict[str, np.ndarray]] = [{} for _ in range(n)]
         if fixed is None:
-            source = self._train(self.source_obs, spec.source.learner, n, self.source_seeds[a:b])
+            source = self._train(self.source_obs, spec.source.learner, n, self.source_seeds[a:b], steps=spec.source_budget)
             source_q, source_counts = source.q, source.counts
             for i in range(n):
                 out[i]["curve_source"] = source.food[i].astype(np.float64)
@@ -308,7 +317,8 @@ def run_experiment(
     progress: Callable[[int, int], None] | None = None,
     on_steps: Callable[[int], None] | None = None,
     batch: int | None = None,
-    **overrides: Any,
+    overrides: Overrides | None = None,
+    **settings: Any,
 ) -> ExperimentResult:
     """Run one experiment of the model; optionally write its outputs to ``out/NAME``.
 
@@ -330,7 +340,11 @@ def run_experiment(
         Called with the env-steps of every arm's runs as they finish (for a
         progress bar's rate and remaining time).
     overrides
-        ``runs``, ``steps``, ``seed``, ``episode``.
+        Any setting of any block: ``{"learner.greedy.alpha": 0.3}`` or
+        ``["learner.greedy.alpha=0.3"]`` (see :mod:`semiotics.model.overrides`);
+        recorded in ``config.json``.
+    settings
+        ``runs``, ``steps``, ``seed``, ``episode`` (None keeps the file's).
 
     Raises
     ------
@@ -340,31 +354,14 @@ def run_experiment(
     ExperimentInterrupted
         On Ctrl-C, after keeping the completed runs.
     """
-    spec = _resolve(model, name, overrides)
+    model, spec, config = _prepared(model, name, overrides, settings)
     # Everything is compiled (and a bad file refused) before any directory is made.
     interpretation = evaluate(model)
     validate_experiment(interpretation, spec)
-    config = _config(model, spec)
     arms = _arms(spec)
     directory = Path(out) / spec.name if out is not None else None
     runs_dir = directory / "runs" if directory is not None else None
-    key = _checkpoint_key(config, save_tables)
-    done: dict[int, dict[str, np.ndarray]] = {}
-    if runs_dir is not None:
-        stamp = runs_dir / "key.txt"
-        if resume and stamp.exists():
-            if stamp.read_text().strip() != key:
-                raise ConfigurationError(
-                    f"{runs_dir} holds runs made with other settings or another file; cannot resume",
-                    None, "rerun without --resume to start over")
-            for path in sorted(runs_dir.glob("run_*.npz")):
-                index = int(path.stem.split("_")[1])
-                if index < spec.runs:
-                    done[index] = _load_run(path)
-        elif runs_dir.exists():
-            shutil.rmtree(runs_dir)
-        runs_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(stamp, key + "\n")
+    done = _open_runs(runs_dir, _checkpoint_key(config, save_tables), resume, spec.runs)
     plan = _Plan(model, spec, jobs, interpretation)
     plan.on_steps = on_steps
     size = batch or max(4 * jobs, 8)
@@ -377,6 +374,92 @@ def run_experiment(
     finally:
         if plan.pool is not None:
             plan.pool.shutdown(cancel_futures=True)
+
+
+def _open_runs(runs_dir: Path | None, key: str, resume: bool, runs: int) -> dict[int, dict[str, np.ndarray]]:
+    """Prepare ``runs_dir`` for the runs of ``key``; with ``resume``, the completed runs found there."""
+    done: dict[int, dict[str, np.ndarray]] = {}
+    if runs_dir is not None:
+        stamp = runs_dir / "key.txt"
+        if resume and stamp.exists():
+            if stamp.read_text().strip() != key:
+                raise ConfigurationError(
+                    f"{runs_dir} holds runs made with other settings or another file; cannot resume",
+                    None, "rerun without --resume to start over")
+            for path in sorted(runs_dir.glob("run_*.npz")):
+                index = int(path.stem.split("_")[1])
+                if index < runs:
+                    done[index] = _load_run(path)
+        elif runs_dir.exists():
+            shutil.rmtree(runs_dir)
+        runs_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(stamp, key + "\n")
+    return done
+
+
+# ---- pieces for a runner that schedules runs itself (sweeps) --------------------------------
+
+def _prepared(model: Model, name: str, overrides: Overrides | None,
+              settings: dict[str, Any]) -> tuple[Model, ExperimentSpec, dict[str, Any]]:
+    """The model with its overrides, the experiment's spec and its config."""
+    from semiotics.model.overrides import apply_overrides, override_text
+
+    if overrides:
+        model = apply_overrides(model, overrides)
+    spec = _resolve(model, name, settings)
+    config = _config(model, spec)
+    if overrides:
+        config["overrides"] = (
+            {k: override_text(v) for k, v in overrides.items()} if isinstance(overrides, Mapping)
+            else dict(text.partition("=")[::2] for text in overrides))
+    return model, spec, config
+
+
+def open_runs(model: Model, name: str, out: str | Path, *, resume: bool = False, save_tables: bool = False,
+              overrides: Overrides | None = None, **settings: Any) -> tuple[Path, dict[int, dict[str, np.ndarray]]]:
+    """Prepare ``out/NAME/runs/`` as :func:`run_experiment` does; return it and the completed runs
+    (with ``resume``). Files saved there with :func:`save_run` are picked up by
+    ``run_experiment(..., resume=True)``, which then only computes what is missing."""
+    _, spec, config = _prepared(model, name, overrides, settings)
+    runs_dir = Path(out) / spec.name / "runs"
+    return runs_dir, _open_runs(runs_dir, _checkpoint_key(config, save_tables), resume, spec.runs)
+
+
+def save_run(runs_dir: Path, index: int, data: dict[str, np.ndarray]) -> None:
+    """Keep run ``index`` (as returned by :func:`run_range`) in ``runs_dir``, atomically."""
+    _save_run(runs_dir / f"run_{index:05d}.npz", data)
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_plan(model: Model, name: str, overrides: tuple[str, ...], settings: tuple[tuple[str, Any], ...]) -> _Plan:
+    model, spec, _ = _prepared(model, name, list(overrides), dict(settings))
+    interpretation = evaluate(model)
+    validate_experiment(interpretation, spec)
+    return _Plan(model, spec, 1, interpretation)
+
+
+def run_range(model: Model, name: str, start: int, stop: int, *, overrides: Overrides | None = None,
+              save_tables: bool = False, **settings: Any) -> list[dict[str, np.ndarray]]:
+    """Runs ``start..stop-1`` of one experiment, every arm, in this process.
+
+    Each run depends only on the file, the settings and its index, so runs
+    computed apart (by processes, by cluster workers, before and after a
+    resume) equal those of one :func:`run_experiment`. Returns one dict per
+    run, as the checkpoint files hold it (``curve_ARM``, and the tables with
+    ``save_tables``). The plan (observers, mapping, a shared source) is kept
+    for the next call with the same arguments.
+    """
+    from semiotics.model.overrides import override_text
+
+    texts: tuple[str, ...] = ()
+    if overrides:
+        texts = (tuple(f"{k}={override_text(v)}" for k, v in overrides.items()) if isinstance(overrides, Mapping)
+                 else tuple(overrides))
+    plan = _cached_plan(model, name, texts, tuple(sorted(settings.items())))
+    if not 0 <= start < stop <= plan.spec.runs:
+        raise ConfigurationError(f"runs {start}..{stop - 1} are not runs of experiment '{name}' "
+                                 f"(it has {plan.spec.runs})")
+    return plan.batch(start, stop, save_tables)
 
 
 def _contiguous_prefix(indexes: list[int]) -> list[int]:
@@ -429,17 +512,21 @@ def _finish(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Pl
             save_tables: bool) -> ExperimentResult:
     if "source" in arms and spec.sources != "per-run":
         plan.fixed_source()  # its curves (recomputed identically after a resume)
-    episodes = len(done[0]["curve_target"])
+    # The source may learn for another budget (source_steps): its curves are NaN past their end.
+    episodes = max(len(data) for data in done[0].values() if data.ndim == 1)
     source_runs = len(plan.shared[2]) if "source" in arms and plan.shared is not None else 0
+    if source_runs and plan.shared is not None:
+        episodes = max(episodes, plan.shared[2].shape[1])
     curves = np.full((len(arms), max(spec.runs, source_runs), episodes), np.nan)
     for a, arm in enumerate(arms):
         if arm == "source" and plan.shared is not None:
             shared_curves = plan.shared[2]
-            curves[a, : len(shared_curves)] = shared_curves
+            curves[a, : len(shared_curves), : shared_curves.shape[1]] = shared_curves
             continue
         for i in range(spec.runs):
-            curves[a, i] = done[i][f"curve_{arm}"]
-    result_arms = {arm: curves[i][~np.isnan(curves[i]).all(axis=1)] for i, arm in enumerate(arms)}
+            curve = done[i][f"curve_{arm}"]
+            curves[a, i, : len(curve)] = curve
+    result_arms = {arm: _trimmed(curves[i]) for i, arm in enumerate(arms)}
     metrics: dict[str, Any] = {"target_vs_baseline": compare_arms(result_arms["target"], result_arms["baseline"])}
     threshold = metrics["target_vs_baseline"]["threshold"]
     for arm in arms:
@@ -474,7 +561,7 @@ def curves_csv(result: ExperimentResult) -> str:
         for run in range(data.shape[0]):
             if np.isnan(data[run]).all():
                 continue
-            lines.extend(f"{arm},{run},{e + 1},{int(v)}" for e, v in enumerate(data[run]))
+            lines.extend(f"{arm},{run},{e + 1},{int(v)}" for e, v in enumerate(data[run]) if not np.isnan(v))
     return "\n".join(lines) + "\n"
 
 

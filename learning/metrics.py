@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-__all__ = ["Summary", "summarise", "iqm", "arm_metrics", "compare_arms", "moving_average", "time_to_threshold",
+__all__ = ["Summary", "summarise", "iqm", "arm_metrics", "run_values", "compare_arms", "moving_average", "time_to_threshold",
            "transfer_ratio"]
 
 
@@ -114,16 +114,28 @@ def _tail(episodes: int, fraction: float = 0.1) -> int:
     return max(1, int(round(episodes * fraction)))
 
 
-def arm_metrics(curves: np.ndarray, threshold: float, window: int = 5) -> dict[str, Summary]:
-    """Jumpstart, asymptote, total and time to threshold of one arm's curves (runs, episodes)."""
+def run_values(curves: np.ndarray, threshold: float, window: int = 5) -> dict[str, np.ndarray]:
+    """Jumpstart, asymptote, total and time to threshold of each run of one arm (runs, episodes).
+
+    Examples
+    --------
+    >>> values = run_values(np.array([[1.0, 2, 3, 4, 5, 6, 7, 8, 9, 10]]), threshold=5.0, window=1)
+    >>> {k: v.tolist() for k, v in values.items()}
+    {'jumpstart': [1.0], 'asymptote': [10.0], 'total': [55.0], 'time_to_threshold': [5.0]}
+    """
     curves = np.asarray(curves, dtype=np.float64)
     tail = _tail(curves.shape[1])
     return {
-        "jumpstart": summarise(curves[:, 0]),
-        "asymptote": summarise(curves[:, -tail:].mean(axis=1)),
-        "total": summarise(curves.sum(axis=1)),
-        "time_to_threshold": summarise(time_to_threshold(curves, threshold, window)),
+        "jumpstart": curves[:, 0],
+        "asymptote": curves[:, -tail:].mean(axis=1),
+        "total": curves.sum(axis=1),
+        "time_to_threshold": time_to_threshold(curves, threshold, window),
     }
+
+
+def arm_metrics(curves: np.ndarray, threshold: float, window: int = 5) -> dict[str, Summary]:
+    """Jumpstart, asymptote, total and time to threshold of one arm's curves (runs, episodes)."""
+    return {key: summarise(values) for key, values in run_values(curves, threshold, window).items()}
 
 
 def transfer_ratio(area_target: np.ndarray, area_baseline: np.ndarray, *, confidence: float = 0.95,

@@ -137,6 +137,9 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (results do not depend on it)")
     p.add_argument("--resume", action="store_true", help="keep completed runs of an interrupted run and do the rest")
     p.add_argument("--save-tables", action="store_true", help="also write the final tables to DIR/NAME/tables/")
+    p.add_argument("--set", action="append", default=[], metavar="KIND.NAME.SETTING=VALUE", dest="overrides",
+                   help="change any setting of any world, learner or experiment block (repeatable), "
+                        "e.g. --set learner.greedy.alpha=0.3; recorded in config.json")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress and no summary")
 
 
@@ -208,16 +211,21 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigurationError("--jobs must be positive")
     path = Path(args.file) if args.file else _default_file()
     model = load(path)
+    checked = model
+    if args.overrides:
+        from semiotics.model.overrides import apply_overrides
+
+        checked = apply_overrides(model, args.overrides)  # every override checked before anything runs
     names = args.experiment or [e.name for e in model.experiments]
     if not names:
         raise ConfigurationError(f"{path} has no experiment blocks")
     overrides = {"runs": args.runs, "steps": args.steps, "seed": args.seed, "episode": args.episode}
     # Every selected experiment is compiled before any is trained: a bad one stops the run at once.
-    interpretation = evaluate(model, provenance=False)
+    interpretation = evaluate(checked, provenance=False)
     errors: list[SemioticsError] = []
     for name in names:
         try:
-            validate_experiment(interpretation, resolve_experiment(model, name, **overrides))
+            validate_experiment(interpretation, resolve_experiment(checked, name, **overrides))
         except SemioticsError as err:
             errors.append(err)
     raise_all(errors)
@@ -226,7 +234,7 @@ def _run(args: argparse.Namespace) -> int:
     except OSError as err:
         raise ConfigurationError(f"cannot make the output directory '{args.out}': {err.strerror or err}") from None
     show = not args.quiet and sys.stderr.isatty()
-    specs = {name: resolve_experiment(model, name, **overrides) for name in names}
+    specs = {name: resolve_experiment(checked, name, **overrides) for name in names}
     bars = _Progress({name: _planned_steps(spec) for name, spec in specs.items()}, show)
     rows = []
     try:
@@ -235,7 +243,7 @@ def _run(args: argparse.Namespace) -> int:
             try:
                 result = run_experiment(model, name, out=args.out, jobs=args.jobs, resume=args.resume,
                                         save_tables=args.save_tables, progress=bars.runs, on_steps=bars.steps,
-                                        **overrides)
+                                        overrides=args.overrides or None, **overrides)
             except ExperimentInterrupted as err:
                 bars.close()
                 sys.stderr.write("\n" + err.render() + "\n")
@@ -263,6 +271,103 @@ def _pm(summary: dict[str, float], digits: int = 1) -> str:
     """``mean±half``: the mean and the half-width of its 95% t interval."""
     half = (summary["ci_high"] - summary["ci_low"]) / 2
     return f"{summary['mean']:.{digits}f}±{half:.{digits}f}"
+
+
+# ---- sweep ----------------------------------------------------------------------------
+
+def _sweep_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--experiment", required=True, metavar="NAME", help="the experiment block swept")
+    p.add_argument("--grid", action="append", required=True, metavar="KIND.NAME.SETTING=V1,V2,...",
+                   help="a swept setting and its values (repeatable: the cells are every combination)")
+    p.add_argument("--set", action="append", default=[], metavar="KIND.NAME.SETTING=VALUE", dest="overrides",
+                   help="a setting changed in every cell (repeatable)")
+    p.add_argument("--runs", type=int, metavar="N", help="runs per cell (default: the experiment's)")
+    p.add_argument("--out", default="sweep", metavar="DIR", help="output directory (default: sweep)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=1, metavar="N", help="local worker processes, no Dask (default 1)")
+    where.add_argument("--workers", type=int, metavar="N", help="a Dask LocalCluster of N single-threaded workers")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="attach to a running Dask cluster (tcp://HOST:PORT)")
+    p.add_argument("--resume", action="store_true", help="keep the runs of an interrupted sweep and do the rest")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar and no summary")
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from semiotics.learning.experiment import ExperimentInterrupted
+    from semiotics.learning.sweep import dask_client, parse_grid, run_sweep
+    from semiotics.model import load
+
+    if args.jobs <= 0 or (args.workers is not None and args.workers <= 0):
+        raise ConfigurationError("--jobs and --workers must be positive")
+    if args.runs is not None and args.runs <= 0:
+        raise ConfigurationError("--runs must be positive")
+    grid = parse_grid(args.grid)
+    model = load(Path(args.file))
+    model.experiment(args.experiment)
+    if args.overrides:
+        from semiotics.model.overrides import apply_overrides
+
+        model = apply_overrides(model, args.overrides)
+    client = dask_client(args.workers, args.scheduler) if args.workers or args.scheduler else None
+    bar = _SweepBar(not args.quiet)
+    try:
+        result = run_sweep(model, args.experiment, grid, args.out, runs=args.runs, jobs=args.jobs, client=client,
+                           resume=args.resume, progress=bar)
+    except ExperimentInterrupted as err:
+        bar.close()
+        sys.stderr.write("\n" + err.render() + "\n")
+        return 130
+    finally:
+        bar.close()
+        if client is not None:
+            cluster = client.cluster
+            client.close()
+            if cluster is not None and args.workers:
+                cluster.close()
+    if not args.quiet:
+        from semiotics.learning.sweep_outputs import cell_summary
+
+        rows = []
+        for k, (cell, cell_result) in enumerate(zip(result.cells, result.results, strict=True)):
+            s = cell_summary(cell_result)
+            rows.append((k, *cell.values(), _three(s["transfer_ratio"], 3), _three(s["jumpstart_target"]),
+                         _three(s["jumpstart_baseline"]), _three(s["p_improvement"], 2)))
+        out(table(rows, ("cell", *grid.keys, "transfer ratio", "jumpstart target", "jumpstart baseline",
+                         "P(target > baseline)")))
+        out(f"(means with 95% t intervals over runs; sweep.csv, summary.csv, sweep.json and plots in {args.out}/)\n")
+    return 0
+
+
+def _three(s: dict[str, float], digits: int = 1) -> str:
+    return f"{s['mean']:.{digits}f} [{s['low']:.{digits}f}, {s['high']:.{digits}f}]"
+
+
+class _SweepBar:
+    """The sweep's progress bar (tqdm, on standard error): runs, cells, env-steps/s, elapsed, remaining."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.bar: Any = None
+
+    def __call__(self, done: int, total: int, cells_done: int, cells: int, steps: float) -> None:
+        if not self.enabled:
+            return
+        import time
+
+        from tqdm import tqdm
+
+        if self.bar is None:
+            self.bar = tqdm(total=total, initial=done, unit="run", desc="sweep", file=sys.stderr, dynamic_ncols=True)
+            self.start = time.perf_counter()
+        self.bar.n = done
+        rate = steps / max(time.perf_counter() - self.start, 1e-9)
+        self.bar.set_postfix_str(f"cells {cells_done}/{cells}, {rate / 1e6:.1f}M env-steps/s", refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 # ---- plot ----------------------------------------------------------------------------
@@ -432,6 +537,8 @@ def _report(args: argparse.Namespace) -> int:
 COMMANDS = (
     Command("render", "draw a world (text, png) or animate an agent in it (gif)", _render_args, _render),
     Command("run", "run transfer experiments: curves.csv, metrics.json, curves.png, config.json per experiment", _run_args, _run),
+    Command("sweep", "a grid of overrides, each cell a full experiment, run by run (locally or on Dask): "
+                     "sweep.csv, summary.csv, sweep.json, plots", _sweep_args, _sweep),
     Command("plot", "redraw an experiment's curves from curves.csv, or overlay several experiments", _plot_args, _plot),
     Command("transfer", "transfer a saved source table to a target agent (Eq. 5 or 6)", _transfer_args, _transfer),
     Command("report", "metric tables (mean, 95% t and bootstrap intervals, IQM) from experiments' metrics.json", _report_args, _report),

@@ -85,6 +85,8 @@ def _experiment(exp: ExperimentSpec) -> list[str]:
         f"meaning {exp.meaning}",
         f"smooth {exp.smooth}",
     ]
+    if exp.source_steps is not None:
+        lines.append(f"source_steps {exp.source_steps}")
     return lines
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from semiotics.errors import (
     ConfigurationError,
@@ -43,7 +44,7 @@ from semiotics.model.settings import (
 )
 from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, TeamSpec, WorldSpec
 
-__all__ = ["read_statements", "build_model_parts", "sign_facts", "raise_collected"]
+__all__ = ["read_statements", "build_model_parts", "sign_facts", "raise_collected", "check_blocks"]
 
 
 def _where(pos: Position | None) -> str:
@@ -394,6 +395,19 @@ def raise_collected(errors: list[SemioticsError]) -> None:
         raise errors[0]
     if errors:
         raise ErrorGroup(errors)
+
+
+def check_blocks(model: Any, *, worlds: Iterable[str] = (), experiments: Iterable[str] = ()) -> list[SemioticsError]:
+    """The reference checks of loading, for some world and experiment blocks of
+    a model (after their settings changed): the problems found, none raised."""
+    errors: list[SemioticsError] = []
+    signs = {s.name: s for s in model.signs}
+    for name in worlds:
+        _check_world(model.world(name), signs, errors)
+    for name in experiments:
+        _check_experiment(model.experiment(name), signs, {w.name: w for w in model.worlds},
+                          {s.name: s for s in model.learners}, errors)
+    return errors
 
 
 def build_model_parts(statements: list[Statement]) -> dict[str, object]:

@@ -283,6 +283,7 @@ EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "compare": lambda s: {"compare": _arm(s)},
     "transfer": lambda s: _transfer(s),
     "steps": lambda s: {"steps": _positive(s)},
+    "source_steps": lambda s: {"source_steps": _positive(s)},
     "runs": lambda s: {"runs": _positive(s)},
     "episode": lambda s: {"episode": _positive(s)},
     "seed": lambda s: {"seed": _non_negative(s)},

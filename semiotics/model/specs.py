@@ -182,6 +182,8 @@ class ExperimentSpec:
     (``by_name`` or ``by_move``) choose how the source's states and actions
     correspond to the target's. ``smooth`` is the moving-average window (in
     episodes) of the plotted curves; it changes no result.
+    ``source_steps`` gives the source its own
+    learning budget (default: ``steps``).
     """
 
     name: str
@@ -204,7 +206,13 @@ class ExperimentSpec:
     meaning: str = "on"
     rules: int = 20
     smooth: int = 1
+    source_steps: int | None = None
     position: Position | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def source_budget(self) -> int:
+        """The source's learning steps: ``source_steps``, or ``steps`` when unset."""
+        return self.source_steps if self.source_steps is not None else self.steps
 
 
 @dataclass(frozen=True)
