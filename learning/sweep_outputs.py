@@ -217,7 +217,7 @@ def heatmap_png(result: SweepResult, summaries: list[dict[str, dict[str, float]]
         image = ax.imshow(grid, cmap="RdBu", vmin=-limit, vmax=limit, aspect="auto")
         for (a, b), value in np.ndenumerate(grid):
             ax.text(b, a, f"{value:.2f}" if name == "transfer_ratio" else f"{value:.1f}", ha="center", va="center",
-                    fontsize=8)
+                    fontsize=8, color="white" if abs(value) > 0.6 * limit else "black")
         ax.set_xticks(range(len(values_b)), values_b)
         ax.set_yticks(range(len(values_a)), values_a)
         ax.set_xlabel(key_b)
