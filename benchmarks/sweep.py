@@ -7,7 +7,8 @@ x learner.greedy.alpha (3 values), 10 runs per cell of 100,000 steps per arm
 
 - tasks: the 120 runs as bare tasks (``run_range`` of one run), in a loop in
   this process vs submitted to the cluster; the scheduler's overhead per run
-  is ``(cluster wall x workers - serial wall) / runs``;
+  is ``(cluster wall x workers - serial wall) / runs``, and the scheduler
+  alone is timed on as many empty tasks (a run's curves, no compute);
 - sweep: ``run_sweep`` end to end (checkpoint files, each cell's outputs,
   sweep.csv/summary.csv/sweep.json, no sweep plots), serially vs on the cluster.
 
@@ -30,6 +31,12 @@ sys.path.insert(0, str(ROOT))
 
 GRID = ["learner.greedy.epsilon=0.02,0.05,0.1,0.2", "learner.greedy.alpha=0.05,0.1,0.3"]
 RUNS, STEPS = 10, 100_000
+
+
+def _curves_only(index: int):  # type: ignore[no-untyped-def]
+    import numpy as np
+
+    return [{f"curve_{arm}": np.full(100, float(index)) for arm in ("source", "target", "baseline")}]
 
 
 def _median(function, repeats: int) -> float:  # type: ignore[no-untyped-def]
@@ -80,7 +87,13 @@ def main() -> None:
             for future in distributed.as_completed(futures):
                 future.result()
 
+        def empty_tasks() -> None:  # the scheduler alone: tasks that return a run's worth of curves at once
+            futures = [client.submit(_curves_only, i, pure=False) for i in range(runs)]
+            for future in distributed.as_completed(futures):
+                future.result()
+
         cluster_tasks()  # every worker builds its plans once, as in a long sweep
+        empty = _median(empty_tasks, args.repeats)
         serial = _median(serial_tasks, args.repeats)
         parallel = _median(cluster_tasks, args.repeats)
         sweep_serial = _median(lambda: run_sweep(model, "fig4", GRID, scratch / "serial", runs=RUNS, plots=False),
@@ -104,6 +117,8 @@ def main() -> None:
         print(f"  {label}: serial {one:6.2f} s ({env_steps / one / 1e6:5.1f}M env-steps/s), cluster {many:6.2f} s, "
               f"ideal serial/{w} {ideal:6.2f} s, cluster/ideal {many / ideal:4.2f}x, "
               f"overhead per run {(many * w - one) / runs * 1e3:6.1f} ms")
+    print(f"  {runs} empty tasks (a run's curves, no compute) through the scheduler: {empty:5.2f} s, "
+          f"{empty / runs * 1e3:5.1f} ms per task")
     print(f"  identical sweep.csv, summary.csv, sweep.json serial vs cluster: {same}")
 
 

@@ -2,7 +2,6 @@
 
 import csv
 import json
-import os
 import signal
 import socket
 import subprocess
@@ -185,14 +184,13 @@ def cluster(tmp_path):
     dask = Path(sys.executable).parent / "dask"
     command = [str(dask)] if dask.exists() else [sys.executable, "-m", "dask"]
     address = f"tcp://127.0.0.1:{_free_port()}"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
     logs = open(tmp_path / "cluster.log", "w")  # noqa: SIM115 - closed in finally
     procs = [subprocess.Popen([*command, "scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1],
-                               "--no-dashboard"], stdout=logs, stderr=logs, env=env)]
+                               "--no-dashboard"], stdout=logs, stderr=logs)]
     try:
         for _ in range(2):
             procs.append(subprocess.Popen([*command, "worker", address, "--nthreads", "1", "--nworkers", "1",
-                                           "--no-dashboard", "--host", "127.0.0.1"], stdout=logs, stderr=logs, env=env))
+                                           "--no-dashboard", "--host", "127.0.0.1"], stdout=logs, stderr=logs))
         import distributed
 
         deadline = time.monotonic() + 60
