@@ -55,10 +55,10 @@ def main() -> None:
     args = parser.parse_args()
 
     import distributed
-    from semiotics.learning.experiment import run_range
-    from semiotics.learning.sweep import parse_grid, run_sweep, warm
 
     from semiotics import load
+    from semiotics.learning.experiment import run_range
+    from semiotics.learning.sweep import parse_grid, run_sweep, warm
     from semiotics.model.overrides import apply_overrides
 
     model = apply_overrides(load(ROOT / "examples" / "paper.sign"), [f"experiment.fig4.steps={STEPS}"])

@@ -4,11 +4,11 @@ import json
 
 import numpy as np
 import pytest
-from semiotics.learning.experiment import run_experiment
 
 from semiotics import load
 from semiotics.cli import main
 from semiotics.errors import ConfigurationError, SemioticsError, SignReferenceError, SignSyntaxError
+from semiotics.learning.experiment import run_experiment
 from semiotics.model.overrides import apply_overrides, parse_override
 from tests.conftest import PAPER
 

@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from semiotics.learning.experiment import ExperimentInterrupted, run_experiment
-from semiotics.learning.sweep import dask_client, parse_grid, run_sweep
 
 from semiotics.cli import main
 from semiotics.errors import ConfigurationError
+from semiotics.learning.experiment import ExperimentInterrupted, run_experiment
+from semiotics.learning.sweep import dask_client, parse_grid, run_sweep
 from semiotics.model.overrides import apply_overrides
 from tests.conftest import PAPER, ROOT
 
