@@ -129,13 +129,16 @@ def test_missing_dask_is_a_clear_error(monkeypatch):
     assert "semiotic-worlds[cluster]" in info.value.render()
 
 
-def test_cli_sweep_prints_a_table_and_reports_bad_grids(capsys, tmp_path):
+def test_cli_sweep_prints_a_table_and_a_progress_bar_and_reports_bad_grids(capsys, tmp_path, monkeypatch):
     argv = ["sweep", str(PAPER), "--experiment", "fig4", "--grid", "learner.greedy.alpha=0.1,0.3",
             "--set", "experiment.fig4.episode=500", "--set", "experiment.fig4.steps=1000", "--runs", "2",
             "--out", str(tmp_path)]
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)  # the bar is drawn on a terminal only
     assert main(argv) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     assert "transfer ratio" in out and out.count("\n0.3") + out.count(" 0.3 ") >= 1
+    assert "4/4" in err and "cells 2/2" in err and "env-steps/s" in err and "<00:00" in err  # done, rate, remaining
+    monkeypatch.undo()
     assert main([*argv[:4], "--grid", "learner.greedy.alfa=0.1", "--out", str(tmp_path / "bad")]) == 1
     err = capsys.readouterr().err
     assert err.startswith("--grid learner.greedy.alfa=0.1: error: unknown setting 'alfa' of learner 'greedy'")

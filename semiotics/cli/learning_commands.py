@@ -309,7 +309,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
         model = apply_overrides(model, args.overrides)
     client = dask_client(args.workers, args.scheduler) if args.workers or args.scheduler else None
-    bar = _SweepBar(not args.quiet)
+    bar = _SweepBar(not args.quiet and sys.stderr.isatty())
     try:
         result = run_sweep(model, args.experiment, grid, args.out, runs=args.runs, jobs=args.jobs, client=client,
                            resume=args.resume, progress=bar)
@@ -359,7 +359,7 @@ class _SweepBar:
         if self.bar is None:
             self.bar = tqdm(total=total, initial=done, unit="run", desc="sweep", file=sys.stderr, dynamic_ncols=True)
             self.start = time.perf_counter()
-        self.bar.n = done
+        self.bar.update(done - self.bar.n)
         rate = steps / max(time.perf_counter() - self.start, 1e-9)
         self.bar.set_postfix_str(f"cells {cells_done}/{cells}, {rate / 1e6:.1f}M env-steps/s", refresh=False)
         self.bar.refresh()
