@@ -85,7 +85,7 @@ GOLDEN = [
      "    --set experiment.fig4.world=nope\n"
      "                                ^"),
     ("experiment.fig4.transfer=weigted", ConfigurationError,
-     "--set experiment.fig4.transfer=weigted: error: 'transfer' must be one of average, weighted, not 'weigted'\n"
+     "--set experiment.fig4.transfer=weigted: error: 'transfer' must be one of average, weighted, rules, not 'weigted'\n"
      "    --set experiment.fig4.transfer=weigted\n"
      "                                   ^\n"
      "did you mean 'weighted'?"),
