@@ -216,6 +216,9 @@ def apply_overrides(model: Model, overrides: Mapping[str, Any] | Iterable[str], 
     last: dict[tuple[str, str], Override] = {}
     for override in _normalise(overrides, prefix):
         named = blocks[override.kind]
+        if override.kind == "experiment" and override.name in {t.name for t in getattr(model, "teams", ())}:
+            raise ConfigurationError(f"'{override.name}' is a team experiment; overrides change worlds, learners "
+                                     "and transfer experiments", override.at(len(override.kind) + 2))
         if override.name not in named:
             best = closest(override.name, tuple(named))
             raise SignReferenceError(
