@@ -430,7 +430,7 @@ def save_run(runs_dir: Path, index: int, data: dict[str, np.ndarray]) -> None:
     _save_run(runs_dir / f"run_{index:05d}.npz", data)
 
 
-@functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=64)  # a plan is small (~35 kB); a worker sees the cells in any order
 def _cached_plan(model: Model, name: str, overrides: tuple[str, ...], settings: tuple[tuple[str, Any], ...]) -> _Plan:
     model, spec, _ = _prepared(model, name, list(overrides), dict(settings))
     interpretation = evaluate(model)
