@@ -30,6 +30,8 @@ BEYOND = str(EXAMPLES / "beyond.sign")
 MEANING = str(EXAMPLES / "meaning.sign")
 TEAM = str(EXAMPLES / "team.sign")
 FIG4 = ("--experiment", "fig4", "--runs", "2", "--steps", "2000", "--episode", "1000")
+SWEEP = ("--experiment", "fig4", "--grid", "learner.greedy.alpha=0.1,0.3", "--set", "experiment.fig4.steps=2000",
+         "--runs", "2")
 
 
 @dataclass(frozen=True)
@@ -147,6 +149,21 @@ CASES: dict[str, list[Case]] = {
         Case(("run", PAPER, "--experiment", "nothere", "--out", "{W}/none"), 1, "unknown experiment 'nothere'"),
         Case(("run", PAPER, *FIG4[:4], "--steps", "1500", "--out", "{W}/none"), 1, "not a whole number of episodes"),
         Case(("run", PAPER, *FIG4, "--out", "{W}/bad.sign/res"), 1, "cannot make the output directory"),
+        Case(("run", PAPER, *FIG4, "--set", "learner.greedy.alpha=0.3", "--out", "{W}/set", "-q"), 0,
+             lambda o, e, w: '"learner.greedy.alpha": "0.3"' in (w / "set" / "fig4" / "config.json").read_text()),
+        Case(("run", PAPER, *FIG4, "--set", "learner.greedy.alfa=0.3", "--out", "{W}/none"), 1,
+             "--set learner.greedy.alfa=0.3: error: unknown setting 'alfa' of learner 'greedy' (did you mean 'alpha'?)"),
+    ],
+    "sweep": [
+        Case(("sweep", PAPER, *SWEEP, "--out", "{W}/sweep", "--jobs", "1", "-q"), 0,
+             lambda o, e, w: (w / "sweep" / "summary.csv").is_file() and (w / "sweep" / "sweep.json").is_file()),
+        Case(("sweep", PAPER, *SWEEP, "--out", "{W}/sweep", "--resume"), 0, "transfer ratio"),
+        Case(("sweep", PAPER, *SWEEP, "--out", "{W}/sweep_workers", "--workers", "1", "-q"), 0,
+             lambda o, e, w: (w / "sweep_workers" / "sweep.csv").read_text() == (w / "sweep" / "sweep.csv").read_text()),
+        Case(("sweep", PAPER, *SWEEP, "--out", "{W}/sweep_cluster", "--scheduler", "{S}", "-q"), 0,
+             lambda o, e, w: (w / "sweep_cluster" / "sweep.csv").read_text() == (w / "sweep" / "sweep.csv").read_text()),
+        Case(("sweep", PAPER, "--experiment", "fig4", "--grid", "learner.greedy.alfa=0.1", "--out", "{W}/none"), 1,
+             "--grid learner.greedy.alfa=0.1: error: unknown setting 'alfa'"),
     ],
     "team": [
         Case(("team", TEAM, "-e", "pair", "--runs", "2", "--steps", "1000", "--seed", "1", "-o", "{W}/team", "-q"), 0,
@@ -234,9 +251,18 @@ def test_every_documented_option_runs(command):
     assert not missing, f"'semiotics {command}' documents {sorted(missing)} but no succeeding case runs them"
 
 
+@pytest.fixture(scope="module")
+def scheduler():
+    """The address of an in-process Dask cluster ({S} in a case), started only for the cases that use it."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        yield cluster.scheduler_address
+
+
 @pytest.mark.parametrize("case", [c for cases in CASES.values() for c in cases], ids=lambda c: " ".join(c.argv)[:70])
-def test_case(case, work, capsys):
-    argv = [a.replace("{W}", str(work)) for a in case.argv]
+def test_case(case, work, capsys, request):
+    address = request.getfixturevalue("scheduler") if "{S}" in case.argv else ""
+    argv = [a.replace("{W}", str(work)).replace("{S}", address) for a in case.argv]
     try:
         status = main(argv)
     except SystemExit as exit_:
