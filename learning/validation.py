@@ -131,6 +131,11 @@ def validate_experiment(interpretation: Interpretation, spec: ExperimentSpec) ->
             f"({spec.episode} steps each)", spec.position,
             f"food is counted per episode; make steps a multiple of episode, e.g. "
             f"{max(spec.steps // spec.episode, 1) * spec.episode}"))
+    if spec.source_steps is not None and spec.source_steps % spec.episode:
+        errors.append(ConfigurationError(
+            f"experiment '{spec.name}': source_steps ({spec.source_steps}) is not a whole number of episodes "
+            f"({spec.episode} steps each)", spec.position,
+            f"make source_steps a multiple of episode, e.g. {max(spec.source_steps // spec.episode, 1) * spec.episode}"))
     raise_all(errors)
 
 

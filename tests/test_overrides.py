@@ -162,3 +162,10 @@ def test_every_error_is_a_semiotics_error(paper_model):
     for text in ["", "=", "a.b.c=", "learner..alpha=1", "learner.greedy.alpha=\n1", "experiment.fig4.runs=0"]:
         with pytest.raises(SemioticsError):
             apply_overrides(paper_model, [text])
+
+
+def test_source_steps_must_be_whole_episodes(paper_model):
+    with pytest.raises(ConfigurationError, match=r"source_steps \(1200\) is not a whole number of episodes"):
+        run_experiment(paper_model, "fig4", overrides={"experiment.fig4.source_steps": 1200}, **SMALL)
+    result = run_experiment(paper_model, "fig4", overrides={"experiment.fig4.source_steps": 1000}, **SMALL)
+    assert result.arm("source").shape == (3, 2) and result.arm("target").shape == (3, 6)
