@@ -18,6 +18,7 @@ run.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -26,7 +27,7 @@ import shutil
 import warnings
 import zipfile
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
@@ -57,7 +58,10 @@ if TYPE_CHECKING:
     from semiotics.model import Model
 
 __all__ = ["run_experiment", "resolve_experiment", "validate_experiment", "ExperimentResult",
-           "ExperimentInterrupted", "OVERRIDABLE"]
+           "ExperimentInterrupted", "OVERRIDABLE", "run_range", "open_runs", "save_run", "Overrides"]
+
+#: Overrides of any block's settings: ``{"KIND.NAME.SETTING": value}`` or ``["KIND.NAME.SETTING=VALUE"]``.
+Overrides = Mapping[str, Any] | Sequence[str]
 
 #: Settings a caller (or the CLI) may override.
 OVERRIDABLE = ("runs", "steps", "seed", "episode")
@@ -94,9 +98,14 @@ class ExperimentResult:
     tables: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
     def arm(self, name: str) -> np.ndarray:
-        """The curves of one arm, NaN-padded runs dropped: (runs, episodes)."""
-        data = self.curves[self.arms.index(name)]
-        return data[~np.isnan(data).all(axis=1)]
+        """The curves of one arm, NaN-padded runs and episodes dropped: (runs, episodes)."""
+        return _trimmed(self.curves[self.arms.index(name)])
+
+
+def _trimmed(data: np.ndarray) -> np.ndarray:
+    """Curves (runs, episodes) without the all-NaN runs and episodes of padding."""
+    data = data[~np.isnan(data).all(axis=1)]
+    return data[:, ~np.isnan(data).all(axis=0)]
 
 
 def _resolve(model: Model, name: str, overrides: dict[str, Any]) -> ExperimentSpec:
@@ -150,7 +159,9 @@ def _tables_hash(spec: ExperimentSpec) -> dict[str, str]:
                 for block in iter(lambda: handle.read(1 << 20), b""):  # noqa: B023
                     digest.update(block)
         except OSError as err:
-            raise DataError(f"{arm.table}: cannot read the table: {err.strerror or err}", arm.position) from None
+            # validate_experiment (which runs after) reports the file with its position.
+            out[arm.table] = f"unreadable: {err.strerror or err}"
+            continue
         out[arm.table] = digest.hexdigest()
     return out
 def _plain(obj: Any) -> Any:
@@ -245,14 +256,14 @@ class _Plan:
             self.shared = (table.q, table.counts, np.zeros((0, 0)))
         elif spec.sources in ("shared", "aggregate"):
             k = 1 if spec.sources == "shared" else spec.aggregate
-            result = self._train(self.source_obs, spec.source.learner, k, self.source_seeds[:k])
+            result = self._train(self.source_obs, spec.source.learner, k, self.source_seeds[:k], steps=spec.source_budget)
             q, counts = aggregate(result.q, result.counts) if k > 1 else (result.q[0], result.counts[0])
             self.shared = (q, counts, result.food.astype(np.float64))
         return self.shared
 
     def _train(self, observer: Observer, learner: str, runs: int, seeds: list[np.random.SeedSequence],
-               start: np.ndarray | None = None) -> Result:
-        budget = Budget(self.spec.steps, runs, self.spec.episode)
+               start: np.ndarray | None = None, steps: int | None = None) -> Result:
+        budget = Budget(steps or self.spec.steps, runs, self.spec.episode)
         return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool,
                      progress=self.tick())
 
@@ -262,7 +273,7 @@ class _Plan:
         fixed = self.fixed_source()
         out: list[dict[str, np.ndarray]] = [{} for _ in range(n)]
         if fixed is None:
-            source = self._train(self.source_obs, spec.source.learner, n, self.source_seeds[a:b])
+            source = self._train(self.source_obs, spec.source.learner, n, self.source_seeds[a:b], steps=spec.source_budget)
             source_q, source_counts = source.q, source.counts
             for i in range(n):
                 out[i]["curve_source"] = source.food[i].astype(np.float64)
@@ -387,7 +398,8 @@ def run_experiment(
     batch: int | None = None,
     strict: bool = False,
     warn: Callable[[str], None] | None = None,
-    **overrides: Any,
+    overrides: Overrides | None = None,
+    **settings: Any,
 ) -> ExperimentResult:
     """Run one experiment of the model; optionally write its outputs to ``out/NAME``.
 
@@ -415,7 +427,11 @@ def run_experiment(
         Called with the env-steps of every arm's runs as they finish (for a
         progress bar's rate and remaining time).
     overrides
-        ``runs``, ``steps``, ``seed``, ``episode``.
+        Any setting of any block: ``{"learner.greedy.alpha": 0.3}`` or
+        ``["learner.greedy.alpha=0.3"]`` (see :mod:`semiotics.model.overrides`);
+        recorded in ``config.json``.
+    settings
+        ``runs``, ``steps``, ``seed``, ``episode`` (None keeps the file's).
 
     Raises
     ------
@@ -432,11 +448,10 @@ def run_experiment(
         With ``resume``: run files without their key, or (``strict``) a run
         file that fails its checks.
     """
-    spec = _resolve(model, name, overrides)
+    model, spec, config = _prepared(model, name, overrides, settings)
     # Everything is compiled (and a bad file refused) before any directory is made.
     interpretation = evaluate(model)
     validate_experiment(interpretation, spec)
-    config = _config(model, spec)
     arms = _arms(spec)
     directory = Path(out) / spec.name if out is not None else None
     runs_dir = directory / "runs" if directory is not None else None
@@ -503,7 +518,6 @@ def _lock(directory: Path) -> Any:
 
 def _expected_arrays(spec: ExperimentSpec, plan: _Plan, save_tables: bool) -> dict[str, tuple[int, ...]]:
     """The arrays of a run file and their shapes."""
-    episodes = -(-spec.steps // spec.episode)
     per_run_source = spec.source.table is None and spec.sources == "per-run"
     shapes: dict[str, tuple[int, ...]] = {}
     observers = {"target": plan.target_obs, "baseline": plan.target_obs}
@@ -511,7 +525,8 @@ def _expected_arrays(spec: ExperimentSpec, plan: _Plan, save_tables: bool) -> di
     if per_run_source:
         observers = {"source": plan.source_obs, **observers}
     for arm, observer in observers.items():
-        shapes[f"curve_{arm}"] = (episodes,)
+        budget = spec.source_budget if arm == "source" else spec.steps  # the source may learn longer
+        shapes[f"curve_{arm}"] = (-(-budget // spec.episode),)
         if save_tables:
             shapes[f"q_{arm}"] = shapes[f"counts_{arm}"] = (*observer.shape, len(observer.actions))
     if spec.transfer == "rules":  # the source's rules kept and dropped in the run
@@ -586,6 +601,84 @@ def _remove(path: Path) -> None:
         raise cannot_write(path, err) from None
 
 
+# ---- pieces for a runner that schedules runs itself (sweeps) --------------------------------
+
+def _prepared(model: Model, name: str, overrides: Overrides | None,
+              settings: dict[str, Any]) -> tuple[Model, ExperimentSpec, dict[str, Any]]:
+    """The model with its overrides, the experiment's spec and its config."""
+    from semiotics.model.overrides import apply_overrides, override_text
+
+    if overrides:
+        model = apply_overrides(model, overrides)
+    spec = _resolve(model, name, settings)
+    config = _config(model, spec)
+    if overrides:
+        config["overrides"] = (
+            {k: override_text(v) for k, v in overrides.items()} if isinstance(overrides, Mapping)
+            else dict(text.partition("=")[::2] for text in overrides))
+    return model, spec, config
+
+
+def open_runs(model: Model, name: str, out: str | Path, *, resume: bool = False, save_tables: bool = False,
+              overrides: Overrides | None = None, **settings: Any) -> tuple[Path, dict[int, dict[str, np.ndarray]]]:
+    """Prepare ``out/NAME/runs/`` as :func:`run_experiment` does; return it and the completed runs
+    (with ``resume``). Files saved there with :func:`save_run` are picked up by
+    ``run_experiment(..., resume=True)``, which then only computes what is missing."""
+    _, spec, config = _prepared(model, name, overrides, settings)
+    runs_dir = Path(out) / spec.name / "runs"
+    plan = _cached_plan(model, name, _override_texts(overrides), tuple(sorted(settings.items())))
+    # The run files found are verified as run_experiment's are (damaged or foreign ones computed again).
+    return runs_dir, _checkpoints(spec, plan, runs_dir, _checkpoint_key(config, save_tables), resume, False,
+                                  save_tables, None)
+
+
+def save_run(runs_dir: Path, index: int, data: dict[str, np.ndarray], seed: int) -> None:
+    """Keep run ``index`` (as returned by :func:`run_range`) of an experiment of seed ``seed`` in
+    ``runs_dir`` (prepared by :func:`open_runs`), atomically, stamped with the key of ``key.txt``."""
+    try:
+        key = (runs_dir / "key.txt").read_text(encoding="utf-8").strip()
+    except OSError as err:
+        raise DataError(f"{runs_dir}: no key.txt ({err.strerror or err}); prepare it with open_runs") from None
+    _save_run(runs_dir / f"run_{index:05d}.npz", data, index, seed, key)
+
+
+def _override_texts(overrides: Overrides | None) -> tuple[str, ...]:
+    """Overrides as ``KIND.NAME.SETTING=VALUE`` texts (hashable, for the plan cache)."""
+    from semiotics.model.overrides import override_text
+
+    if not overrides:
+        return ()
+    if isinstance(overrides, Mapping):
+        return tuple(f"{k}={override_text(v)}" for k, v in overrides.items())
+    return tuple(overrides)
+
+
+@functools.lru_cache(maxsize=64)  # a plan is small (~35 kB); a worker sees the cells in any order
+def _cached_plan(model: Model, name: str, overrides: tuple[str, ...], settings: tuple[tuple[str, Any], ...]) -> _Plan:
+    model, spec, _ = _prepared(model, name, list(overrides), dict(settings))
+    interpretation = evaluate(model)
+    validate_experiment(interpretation, spec)
+    return _Plan(model, spec, 1, interpretation)
+
+
+def run_range(model: Model, name: str, start: int, stop: int, *, overrides: Overrides | None = None,
+              save_tables: bool = False, **settings: Any) -> list[dict[str, np.ndarray]]:
+    """Runs ``start..stop-1`` of one experiment, every arm, in this process.
+
+    Each run depends only on the file, the settings and its index, so runs
+    computed apart (by processes, by cluster workers, before and after a
+    resume) equal those of one :func:`run_experiment`. Returns one dict per
+    run, as the checkpoint files hold it (``curve_ARM``, and the tables with
+    ``save_tables``). The plan (observers, mapping, a shared source) is kept
+    for the next call with the same arguments.
+    """
+    plan = _cached_plan(model, name, _override_texts(overrides), tuple(sorted(settings.items())))
+    if not 0 <= start < stop <= plan.spec.runs:
+        raise ConfigurationError(f"runs {start}..{stop - 1} are not runs of experiment '{name}' "
+                                 f"(it has {plan.spec.runs})")
+    return plan.batch(start, stop, save_tables)
+
+
 def _contiguous_prefix(indexes: list[int]) -> list[int]:
     """The leading run of consecutive indexes: a batch is a slice of runs, and
     a gap (runs completed before a resume) starts a new batch.
@@ -636,17 +729,21 @@ def _finish(model: Model, spec: ExperimentSpec, arms: tuple[str, ...], plan: _Pl
             save_tables: bool) -> ExperimentResult:
     if "source" in arms and spec.sources != "per-run":
         plan.fixed_source()  # its curves (recomputed identically after a resume)
-    episodes = len(done[0]["curve_target"])
+    # The source may learn for another budget (source_steps): its curves are NaN past their end.
+    episodes = max(len(data) for data in done[0].values() if data.ndim == 1)
     source_runs = len(plan.shared[2]) if "source" in arms and plan.shared is not None else 0
+    if source_runs and plan.shared is not None:
+        episodes = max(episodes, plan.shared[2].shape[1])
     curves = np.full((len(arms), max(spec.runs, source_runs), episodes), np.nan)
     for a, arm in enumerate(arms):
         if arm == "source" and plan.shared is not None:
             shared_curves = plan.shared[2]
-            curves[a, : len(shared_curves)] = shared_curves
+            curves[a, : len(shared_curves), : shared_curves.shape[1]] = shared_curves
             continue
         for i in range(spec.runs):
-            curves[a, i] = done[i][f"curve_{arm}"]
-    result_arms = {arm: curves[i][~np.isnan(curves[i]).all(axis=1)] for i, arm in enumerate(arms)}
+            curve = done[i][f"curve_{arm}"]
+            curves[a, i, : len(curve)] = curve
+    result_arms = {arm: _trimmed(curves[i]) for i, arm in enumerate(arms)}
     metrics: dict[str, Any] = {"target_vs_baseline": compare_arms(result_arms["target"], result_arms["baseline"])}
     threshold = metrics["target_vs_baseline"]["threshold"]
     for arm in arms:
@@ -681,7 +778,7 @@ def curves_csv(result: ExperimentResult) -> str:
         for run in range(data.shape[0]):
             if np.isnan(data[run]).all():
                 continue
-            lines.extend(f"{arm},{run},{e + 1},{int(v)}" for e, v in enumerate(data[run]))
+            lines.extend(f"{arm},{run},{e + 1},{int(v)}" for e, v in enumerate(data[run]) if not np.isnan(v))
     return "\n".join(lines) + "\n"
 
 

@@ -315,6 +315,7 @@ EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "compare": lambda s: {"compare": _arm(s)},
     "transfer": lambda s: _transfer(s),
     "steps": lambda s: {"steps": _positive(s, "max_steps")},
+    "source_steps": lambda s: {"source_steps": _positive(s, "max_steps")},
     "runs": lambda s: {"runs": _positive(s, "max_runs")},
     "episode": lambda s: {"episode": _positive(s)},
     "seed": lambda s: {"seed": _non_negative(s)},
