@@ -21,9 +21,10 @@ def _sigint_disposition(_: int) -> str:
 def test_workers_ignore_sigint():
     import multiprocessing
 
+    before = signal.getsignal(signal.SIGINT)
     with worker_pool(2, multiprocessing.get_context("fork")) as pool:
         assert list(pool.map(_sigint_disposition, range(4))) == ["ignored"] * 4
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the parent's own is untouched
+    assert signal.getsignal(signal.SIGINT) is before  # the parent's own is untouched
 
 
 def test_a_worker_whose_parent_is_gone_ends_at_once():
@@ -33,8 +34,12 @@ def test_a_worker_whose_parent_is_gone_ends_at_once():
 
 
 SCRIPT = textwrap.dedent("""
-    import multiprocessing, os, sys, time
+    import multiprocessing, os, signal, sys, time
     from semiotics.learning.workers import worker_pool
+
+    # As a program started from a terminal: Ctrl-C raises KeyboardInterrupt. A test
+    # run in the background (CI) may inherit SIGINT ignored, or reset to the default.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
     def pid(_):
         time.sleep(0.2)
