@@ -242,3 +242,15 @@ def test_real_cluster_gives_the_serial_results_even_when_a_worker_is_lost(model,
     killer.join(timeout=10)
     assert lost.is_set() and procs[2].poll() is not None
     _same_outputs(serial.out, tmp_path / "cli")
+
+
+def test_more_local_workers_than_cpus_is_refused_before_any_work(tmp_path, capsys):
+    from semiotics.cli import main
+    from tests.conftest import PAPER
+
+    for flag in ("--jobs", "--workers"):
+        out = tmp_path / flag.strip("-")
+        code = main(["sweep", str(PAPER), "--experiment", "fig4", "--grid", "learner.greedy.alpha=0.1,0.2",
+                     flag, "99999999", "--out", str(out), "-q"])
+        assert code == 1 and "CPUs of this machine" in capsys.readouterr().err
+        assert not out.exists()

@@ -314,6 +314,11 @@ def _sweep(args: argparse.Namespace) -> int:
 
     if args.jobs <= 0 or (args.workers is not None and args.workers <= 0):
         raise ConfigurationError("--jobs and --workers must be positive")
+    from semiotics.learning.budget import check_jobs
+
+    check_jobs(args.jobs)  # local processes, as for run
+    if args.workers is not None:  # a LocalCluster on this machine
+        check_jobs(args.workers)
     if args.runs is not None and args.runs <= 0:
         raise ConfigurationError("--runs must be positive")
     grid = parse_grid(args.grid)
