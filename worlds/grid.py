@@ -15,7 +15,7 @@ from semiotics.model.specs import WorldSpec
 from semiotics.worlds.objects import BORDER, EMPTY, FOOD, INTERIOR
 from semiotics.worlds.rng import PyStream
 
-__all__ = ["Layout", "make_layout", "generate", "Generated"]
+__all__ = ["Layout", "make_layout", "generate", "place_obstacles", "Generated"]
 
 
 @dataclass(frozen=True)
@@ -75,13 +75,9 @@ class Generated:
     agent: int
 
 
-def generate(layout: Layout, stream: PyStream) -> Generated:
-    """A new world: interior obstacles, the agent, then food, all uniform.
-
-    Obstacles go on distinct field cells; the agent starts on a uniform free
-    cell; each food item goes on a uniform empty cell that is not the agent's
-    (at most one item per cell). Draws come from ``stream``, in that order.
-    """
+def place_obstacles(layout: Layout, stream: PyStream) -> tuple[np.ndarray, np.ndarray]:
+    """A bordered grid with the interior obstacles on distinct uniform field cells
+    (drawn from ``stream``), and the field cells left free."""
     grid = np.full(layout.padded_width * layout.padded_height, BORDER, dtype=np.int8)
     field = layout.field_cells()
     grid[field] = EMPTY
@@ -92,6 +88,17 @@ def generate(layout: Layout, stream: PyStream) -> Generated:
                 grid[cell] = INTERIOR
                 break
     free = field[grid[field] == EMPTY]
+    return grid, free
+
+
+def generate(layout: Layout, stream: PyStream) -> Generated:
+    """A new world: interior obstacles, the agent, then food, all uniform.
+
+    Obstacles go on distinct field cells; the agent starts on a uniform free
+    cell; each food item goes on a uniform empty cell that is not the agent's
+    (at most one item per cell). Draws come from ``stream``, in that order.
+    """
+    grid, free = place_obstacles(layout, stream)
     agent = int(free[stream.integer(len(free))])
     for _ in range(layout.food):
         while True:

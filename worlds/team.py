@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from semiotics.errors import ConfigurationError, LogicError
-from semiotics.worlds.grid import Layout
+from semiotics.worlds.grid import Layout, place_obstacles
 from semiotics.worlds.objects import AGENT, BORDER, EMPTY, FOOD, INTERIOR
 from semiotics.worlds.observe import Observer
 from semiotics.worlds.rng import PyStream
@@ -67,16 +67,7 @@ def generate_team(layout: Layout, stream: PyStream, n_agents: int) -> TeamGenera
     if n_agents < 1 or layout.food + n_agents > free_cells:
         raise ConfigurationError(f"a world of {free_cells} free cells cannot hold {n_agents} agents and "
                                  f"{layout.food} food items")
-    grid = np.full(layout.padded_width * layout.padded_height, BORDER, dtype=np.int8)
-    field = layout.field_cells()
-    grid[field] = EMPTY
-    for _ in range(layout.obstacles):
-        while True:
-            cell = int(field[stream.integer(len(field))])
-            if grid[cell] == EMPTY:
-                grid[cell] = INTERIOR
-                break
-    free = field[grid[field] == EMPTY]
+    grid, free = place_obstacles(layout, stream)
     agents: list[int] = []
     for _ in range(n_agents):
         while True:
