@@ -861,3 +861,16 @@ def test_a_long_chain_keeps_every_proof_and_the_exact_budgets():
     with use_limits(Limits(max_rounds=2998)), pytest.raises(LogicError) as info:
         evaluate(model, use_prelude=False)
     assert info.value.code == "round-budget" and str(info.value.position) == "n.sign:2:1"
+
+
+@pytest.mark.parametrize("rule, fact, premise", [
+    ("n(?y) :- n(?x), ?x < 9, ?y = 20 - ?x.", "n(19)", "n(1)"),
+    ("n(?y) :- n(?x), ?x > 0, ?y = ?x - 3.", "n(-2)", "n(1)"),
+    ("n(?y) :- n(?x), ?x < 9, ?y = 4 + ?x.", "n(5)", "n(1)"),
+    ("n(?x + 7) :- n(?x), ?x < 9.", "n(8)", "n(1)"),
+])
+def test_a_proof_through_integer_arithmetic_cites_the_fact_it_was_derived_from(rule, fact, premise):
+    result = evaluate(load(f"n(1).\n{rule}", name="n.sign"), use_prelude=False)
+    proof = result.explain(fact)
+    assert [str(c.fact) for c in proof.children if c.note is None] == [premise]
+    assert proof.children[0].rule is None and str(proof.children[0].position) == "n.sign:1:1"

@@ -11,7 +11,7 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from semiotics.errors import LogicError, SignReferenceError
-from semiotics.grammar.syntax import Aggregate, Atom, Clause, Comparison, Const, Negation, Var
+from semiotics.grammar.syntax import Aggregate, Arithmetic, Atom, Clause, Comparison, Const, Negation, Var
 from semiotics.logic.arithmetic import compare, evaluate_expression
 from semiotics.logic.checks import aggregate_clause, aggregate_groups, assignment, local_variables
 from semiotics.logic.plans import Plan
@@ -144,6 +144,7 @@ def derivation(db: Database, plan: Plan, args: Row, rank: int) -> dict[str, Any]
     binding = unify(clause.head, args)
     if binding is None:  # pragma: no cover - the rule derived this very fact
         raise LogicError(f"the head of {clause} does not match {args}", clause.position)
+    binding = _inverted(clause, binding)
     order = literal_order(clause, binding)
 
     def earlier(predicate: str, row: Row) -> bool:
@@ -163,6 +164,33 @@ def derivation(db: Database, plan: Plan, args: Row, rank: int) -> dict[str, Any]
             return found
         stack.append(extend(db, clause.body[order[len(stack)]], found, earlier))
     raise LogicError(f"no derivation of {args} by {clause} was found", clause.position)  # pragma: no cover
+
+
+def _inverted(clause: Clause, binding: dict[str, Any]) -> dict[str, Any]:
+    """``binding`` plus the variables that an equality ``?h = ?x + c`` (or
+    ``?x - c``, ``c + ?x``, ``c - ?x``) with ``?h`` bound and integers fixes.
+
+    Head arithmetic becomes such an equality (``p(?x + 1) :- p(?x)``): solving
+    it for ``?x`` turns the proof's scan of every earlier ``p`` fact into one
+    membership test, so a chain of n facts is explained in O(n), not O(n^2).
+    The equality itself stays in the body and is checked as before.
+    """
+    out = dict(binding)
+    for literal in clause.body:
+        if not isinstance(literal, Comparison) or literal.op != "=":
+            continue
+        for this, other in ((literal.left, literal.right), (literal.right, literal.left)):
+            if not (isinstance(this, Var) and isinstance(out.get(this.name), int)
+                    and not isinstance(out[this.name], bool) and isinstance(other, Arithmetic)
+                    and other.op in ("+", "-")):
+                continue
+            total = out[this.name]
+            left, right = other.left, other.right
+            if isinstance(left, Var) and isinstance(right, Const) and type(right.value) is int and left.name not in out:
+                out[left.name] = total - right.value if other.op == "+" else total + right.value
+            elif isinstance(right, Var) and isinstance(left, Const) and type(left.value) is int and right.name not in out:
+                out[right.name] = total - left.value if other.op == "+" else left.value - total
+    return out
 
 
 def unify(head: Atom, args: tuple[Any, ...]) -> dict[str, Any] | None:
