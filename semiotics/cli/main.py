@@ -18,6 +18,7 @@ from semiotics.cli import (
     learning_commands,
     logic_commands,
     model_commands,
+    plan_commands,
     team_commands,
 )
 from semiotics.cli.options import load_options
@@ -31,7 +32,7 @@ __all__ = ["main", "build_parser", "parse_arguments", "COMMANDS"]
 #: Every command, in the order ``semiotics --help`` lists them.
 COMMANDS: tuple[Command, ...] = (*model_commands.COMMANDS, *logic_commands.COMMANDS, *learning_commands.COMMANDS,
                                  *experience_commands.COMMANDS, *team_commands.COMMANDS,
-                                 *dynamics_commands.COMMANDS, *compare_commands.COMMANDS)
+                                 *dynamics_commands.COMMANDS, *plan_commands.COMMANDS, *compare_commands.COMMANDS)
 
 
 

@@ -31,6 +31,7 @@ __all__ = [
     "quiet_option",
     "seed_option",
     "output_option",
+    "plan_task_options",
 ]
 
 
@@ -126,3 +127,20 @@ def seed_option(p: argparse.ArgumentParser, text: str) -> None:
 def output_option(p: argparse.ArgumentParser, metavar: str, text: str, *, required: bool = False) -> None:
     """``-o/--output FILE``: the one file a command writes."""
     p.add_argument("-o", "--output", metavar=metavar, required=required, help=text)
+
+
+def plan_task_options(p: argparse.ArgumentParser) -> None:
+    """The agent, world, task and model options of ``pddl`` and ``plan``."""
+    p.add_argument("file", metavar="FILE", help="a .sign file with the agent and a world block")
+    p.add_argument("--agent", required=True, metavar="A", help="the agent sign whose model is planned over")
+    p.add_argument("--world", metavar="W", help="the world block (default: the file's first)")
+    p.add_argument("--task", required=True, metavar="TASK",
+                   help="collect:K (the K food items nearest the start; collect:all), for a problem-space agent; "
+                        "or reach:READINGS (a state, e.g. reach:@,F,0,0,0)")
+    p.add_argument("--from", dest="start", metavar="READINGS",
+                   help="the start state (default: the generated world's start; a reach task of an "
+                        "agent-space agent needs it)")
+    seed_option(p, "the world stream that generates the world (obstacles, start, food)")
+    p.add_argument("--unknown", choices=("omit", "any"), default="omit",
+                   help="a step with an unknown reading: omit it in that state (plans certain under the "
+                        "model), or let it lead to every state the readings allow (default: omit)")
