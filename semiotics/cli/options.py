@@ -129,12 +129,24 @@ def output_option(p: argparse.ArgumentParser, metavar: str, text: str, *, requir
     p.add_argument("-o", "--output", metavar=metavar, required=required, help=text)
 
 
+def _task(text: str) -> str:
+    """An argparse type: a planning task (``collect:K``, ``collect:all``, ``reach:READINGS``)."""
+    from semiotics.errors import ConfigurationError
+    from semiotics.worlds.tasks import parse_task
+
+    try:
+        parse_task(text)
+    except ConfigurationError as err:
+        raise argparse.ArgumentTypeError(err.message + (f"; {err.hint}" if err.hint else "")) from None
+    return text
+
+
 def plan_task_options(p: argparse.ArgumentParser) -> None:
     """The agent, world, task and model options of ``pddl`` and ``plan``."""
     p.add_argument("file", metavar="FILE", help="a .sign file with the agent and a world block")
     p.add_argument("--agent", required=True, metavar="A", help="the agent sign whose model is planned over")
     p.add_argument("--world", metavar="W", help="the world block (default: the file's first)")
-    p.add_argument("--task", required=True, metavar="TASK",
+    p.add_argument("--task", required=True, metavar="TASK", type=_task,
                    help="collect:K (the K food items nearest the start; collect:all), for a problem-space agent; "
                         "or reach:READINGS (a state, e.g. reach:@,F,0,0,0)")
     p.add_argument("--from", dest="start", metavar="READINGS",
