@@ -28,7 +28,8 @@ from tests.conftest import ROOT
 from tests.docs_snippets import blocks, commands
 
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
-EXTRAS = {"gymnasium": "gymnasium", "pettingzoo": "pettingzoo", "dask": "distributed", "distributed": "distributed"}
+EXTRAS = {"gymnasium": "gymnasium", "pettingzoo": "pettingzoo", "dask": "distributed", "distributed": "distributed",
+          "unified_planning": "unified_planning"}
 
 
 def _missing_extra(text: str) -> str | None:
