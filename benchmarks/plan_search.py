@@ -111,7 +111,9 @@ def main() -> None:
         base = statistics.median(times["semiotics astar"])
         for name, values in times.items():
             median = statistics.median(values)
-            ratio = "" if name.startswith("model") else f"  ({median / base:,.0f} x semiotics astar)"
+            times_base = median / base
+            shown = f"{times_base:,.0f}" if times_base >= 10 else f"{times_base:.2f}"
+            ratio = "" if name.startswith("model") else f"  ({shown} x semiotics astar)"
             print(f"  {name:<24} {median:10.4f}{ratio}")
     print(f"\nplan lengths (or no plan) agree in {agree} of {agree + disagree} planner runs")
 

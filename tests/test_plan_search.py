@@ -157,8 +157,9 @@ def test_limits():
     task = world_task(dynamics, "collect:8", 1)
     with pytest.raises(ConfigurationError, match="the node limit"):
         search(graph, task, max_nodes=50)
-    with pytest.raises(ConfigurationError, match="the time limit"):
-        search(graph, task, max_seconds=1e-9)
+    for method in ("bfs", "astar"):
+        with pytest.raises(ConfigurationError, match="the time limit"):
+            search(graph, task, method, max_seconds=1e-9)
     with pytest.raises(ConfigurationError, match="at most 16"):
         search(graph, Task(0, tuple(range(1, 18)), "many"))
     with pytest.raises(ConfigurationError, match="outside the model"):

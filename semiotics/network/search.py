@@ -314,8 +314,10 @@ def _bfs(graph: Graph, start: Node, full: int, bit: dict[int, int], max_nodes: i
         return start, parent
     queue = deque([start])
     sources_actions, targets, offsets = graph.actions, graph.targets, graph.offsets
+    expanded = 0
     while queue:
         node = queue.popleft()
+        expanded += 1
         state, mask = node
         for e in range(int(offsets[state]), int(offsets[state + 1])):
             t = int(targets[e])
@@ -326,7 +328,7 @@ def _bfs(graph: Graph, start: Node, full: int, bit: dict[int, int], max_nodes: i
             if child[1] == full:
                 return child, parent
             queue.append(child)
-        if len(parent) >= max_nodes or (len(parent) & 1023) == 0:
+        if len(parent) >= max_nodes or (expanded & 1023) == 0:
             _limit(len(parent), max_nodes, deadline, max_seconds)
     return None, parent
 
