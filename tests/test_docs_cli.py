@@ -166,6 +166,8 @@ SHARED_CASES = {
     "transfer": ["--source", "typeA", "--target", "typeB", "--table", "{W}/fig4/tables/source.npz",
                  "-o", "{W}/t.npz"],
     "dynamics": ["--agent", "typeB"],
+    "pddl": ["--agent", "xy", "--task", "collect:2", "-o", "{W}/pddl"],
+    "plan": ["--agent", "xy", "--task", "collect:2"],
     "experience": ["--agent", "typeA", "--table", "{W}/fig4/tables/source.npz", "facts"],
     "meaning": ["--agent", "typeA"],
     "sweep": ["-e", "fig4", "--grid", "learner.greedy.alpha=0.1", "--runs", "1", "--set",

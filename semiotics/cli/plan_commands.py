@@ -33,7 +33,8 @@ def _plan_args(p: argparse.ArgumentParser) -> None:
                    help="breadth-first, or A* with the largest exact distance to a goal not yet visited "
                         "(admissible) (default: bfs)")
     p.add_argument("--max-nodes", type=positive_int, default=MAX_NODES, metavar="N",
-                   help=f"the most search nodes stored before giving up (default {MAX_NODES:,})")
+                   help=f"the most search nodes stored before giving up (default {MAX_NODES:,}); --max-seconds "
+                        "bounds the search's time as it bounds an evaluation's")
     p.add_argument("--explain", action="store_true",
                    help="each step's precondition and effects, with the rules' positions")
     p.add_argument("--json", action="store_true", help="print JSON")

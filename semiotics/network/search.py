@@ -47,7 +47,7 @@ MAX_EDGES = 20_000_000
 #: The most states a task may ask to visit (a search node is a state and the set visited).
 MAX_GOALS = 16
 #: The default node limit of :func:`search` (nodes stored; raise it with ``max_nodes``).
-MAX_NODES = 2_000_000
+MAX_NODES = 1_000_000
 
 
 @dataclass(frozen=True, eq=False)
