@@ -38,20 +38,20 @@ def _interpretation():
 
 def _random_tasks(count: int, seed: int) -> list[tuple]:
     """(agent, world, task, start, unknown, seed): xy collect and reach tasks on worlds of
-    2 to 4 cells a side (some with an interior obstacle: the model leaves those moves
-    unknown), and reach tasks of two agent-space agents of 9 states."""
+    2 to 5 cells a side (some with an interior obstacle: the model leaves those moves
+    unknown), and reach tasks of three agent-space agents of 9 to 27 states."""
     rng = np.random.default_rng(seed)
     tasks = []
     for i in range(count):
         unknown = ("omit", "any")[int(rng.integers(2))]
         if i % 3 == 2:
-            agent = ("pair", "line")[int(rng.integers(2))]
-            readings = ("F", "#", "0")
-            goal = "@," + ",".join(readings[int(r)] for r in rng.integers(3, size=2))
-            start = "@," + ",".join(readings[int(r)] for r in rng.integers(3, size=2))
+            agent = ("pair", "line", "column", "column")[int(rng.integers(4))]
+            readings, size = ("F", "#", "0"), 3 if agent == "column" else 2
+            goal = "@," + ",".join(readings[int(r)] for r in rng.integers(3, size=size))
+            start = "@," + ",".join(readings[int(r)] for r in rng.integers(3, size=size))
             tasks.append((agent, WorldSpec("tiny", 4, 3, food=2), f"reach:{goal}", start, unknown, 0))
             continue
-        width, height = (int(v) for v in rng.integers(2, 5, size=2))
+        width, height = (int(v) for v in rng.integers(2, 6, size=2))
         obstacles = int(rng.random() < 0.25)
         food = int(rng.integers(1, min(4, width * height - obstacles - 1) + 1))
         world = WorldSpec(f"w{i}", width, height, food=food, obstacles=obstacles)
