@@ -131,3 +131,10 @@ def test_plan_prints_one_action_a_line(capsys, search_method):
     lines = text.splitlines()
     assert status == 0 and lines[-1].startswith("plan length 8 ")
     assert len([line for line in lines if re.match(r" +\d+  (left|right|up|down)  \d+,\d+ -> \d+,\d+$", line)]) == 8
+
+
+def test_the_command_spells_the_search_constants_as_the_library_does():
+    from semiotics.cli import plan_commands
+    from semiotics.network import search as library
+
+    assert plan_commands.SEARCHES == library.SEARCHES and plan_commands.MAX_NODES == library.MAX_NODES

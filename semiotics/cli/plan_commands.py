@@ -12,8 +12,12 @@ from semiotics.cli.options import plan_task_options, positive_int
 from semiotics.cli.output import Command, out
 from semiotics.errors import ConfigurationError
 
-__all__ = ["COMMANDS"]
+__all__ = ["COMMANDS", "SEARCHES", "MAX_NODES"]
 
+#: semiotics.network.search's SEARCHES and MAX_NODES, spelled here so that building the
+#: parser imports no numerics (tests/test_pddl.py holds them equal).
+SEARCHES = ("bfs", "astar")
+MAX_NODES = 1_000_000
 #: The framework's per-pair facts: what a step's precondition consists of.
 _PAIR_FACTS = ("observes", "at", "does")
 
@@ -26,8 +30,6 @@ def _pddl_args(p: argparse.ArgumentParser) -> None:
 
 
 def _plan_args(p: argparse.ArgumentParser) -> None:
-    from semiotics.network.search import MAX_NODES, SEARCHES
-
     plan_task_options(p)
     p.add_argument("--search", choices=SEARCHES, default="bfs",
                    help="breadth-first, or A* with the largest exact distance to a goal not yet visited "
