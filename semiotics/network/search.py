@@ -43,7 +43,7 @@ UNKNOWN_MODES = ("omit", "any")
 #: The search algorithms :func:`search` runs.
 SEARCHES = ("bfs", "astar")
 #: The most edges (state, action, next state) one graph may hold, checked before it is built.
-MAX_EDGES = 20_000_000
+MAX_EDGES = 5_000_000
 #: The most states a task may ask to visit (a search node is a state and the set visited).
 MAX_GOALS = 16
 #: The default node limit of :func:`search` (nodes stored; raise it with ``max_nodes``).
