@@ -45,6 +45,7 @@ nav:
       - Settings from the command line and sweeps: howto/sweeps.md
       - Personal meaning: howto/personal-meaning.md
       - Experience as transition rules: howto/transitions.md
+      - Export to a classical planner, plan over signs: howto/pddl.md
       - Your own correspondence relation: howto/correspondence.md
       - Saved tables and transfer: howto/tables.md
       - Plots: howto/plots.md
