@@ -22,10 +22,11 @@ from lark.exceptions import VisitError
 
 from semiotics.errors import SemioticsError, SignSyntaxError
 from semiotics.grammar import syntax as ast
+from semiotics.grammar.facts import FactRun, scan_facts
 from semiotics.limits import INT64_MAX, INT64_MIN, current_limits, how_to_raise
 
 __all__ = [
-    "parse", "parse_lone_atom", "TERMINAL_WORDS", "PARSER_OPTIONS", "Separators", "grammar_text", "grammar_sha256",
+    "parse", "parse_lone_atom", "fact_clauses", "TERMINAL_WORDS", "PARSER_OPTIONS", "Separators", "grammar_text", "grammar_sha256",
 ]
 
 #: How each terminal is named in messages.
@@ -606,7 +607,7 @@ def _syntax_error(err: UnexpectedInput, source: ast.Source, line_offset: int = 0
     return SignSyntaxError(str(err).splitlines()[0], pos)
 
 
-def parse(text: str, file: str = "<string>") -> ast.Program:
+def parse(text: str, file: str = "<string>", *, columnar: bool = False) -> ast.Program:
     """Parse one ``.sign`` text (includes are not followed here).
 
     Parameters
@@ -615,6 +616,11 @@ def parse(text: str, file: str = "<string>") -> ast.Program:
         The source text.
     file
         The name used in positions and messages.
+    columnar
+        Read lines that hold one plain fact each into
+        :class:`~semiotics.grammar.facts.FactRun` statements (rows and
+        positions by predicate, no syntax tree per fact) rather than clauses;
+        :func:`fact_clauses` turns a run into the clauses it stands for.
 
     Returns
     -------
@@ -647,10 +653,10 @@ def parse(text: str, file: str = "<string>") -> ast.Program:
     collecting = gc.isenabled()
     gc.disable()
     try:
-        facts, cut, lines_before = _fact_prefix(text, source)
+        facts, cut, lines_before = _facts_from(text, source, 0, columnar)
         if cut == len(text):
             return ast.Program(file, tuple(facts))
-        tail, rest = _fact_suffix(text, source, cut)
+        tail, rest = _fact_suffix(text, source, cut, columnar)
         try:
             statements = cast("tuple[ast.Statement, ...]", _run(text[cut:rest], source, "start", lines_before))
         except SignSyntaxError:
@@ -758,7 +764,7 @@ def _make(cls: type[Any], fields: dict[str, Any]) -> Any:
 _NOT_IN_FACTS = (":-", "}", "?", "include", "query")
 
 
-def _fact_suffix(text: str, source: ast.Source, start: int) -> tuple[list[ast.Statement], int]:
+def _fact_suffix(text: str, source: ast.Source, start: int, columnar: bool) -> tuple[list[ast.Statement], int]:
     """The ground facts at the end of ``text``, after the last line from
     ``start`` on that holds what only another statement has (a rule's
     ``:-``, a block's ``}``, ...), and the offset where they start; none, and
@@ -767,8 +773,30 @@ def _fact_suffix(text: str, source: ast.Source, start: int) -> tuple[list[ast.St
     begin = text.find("\n", last) + 1 if last >= 0 else 0
     if begin <= start:
         return [], len(text)
-    facts, cut, _ = _fact_prefix(text, source, begin)
+    facts, cut, _ = _facts_from(text, source, begin, columnar)
     return (facts, begin) if cut == len(text) and facts else ([], len(text))
+
+
+def _facts_from(text: str, source: ast.Source, start: int, columnar: bool) -> tuple[list[ast.Statement], int, int]:
+    """:func:`_fact_prefix`, its plain lines first read into a run when ``columnar``."""
+    if not columnar:
+        return _fact_prefix(text, source, start)
+    run = scan_facts(source, start)
+    rest, cut, lines = _fact_prefix(text, source, run.end)
+    return ([cast("ast.Statement", run)] if run.count else []) + rest, cut, lines
+
+
+def fact_clauses(run: FactRun) -> list[ast.Clause]:
+    """The clauses a run of facts stands for, with every term's position, in
+    the order they were written (as :func:`parse` gives them without ``columnar``).
+
+    Examples
+    --------
+    >>> run = parse("edge(a, b).\\nedge(b, c).", columnar=True).statements[0]
+    >>> [(str(c), str(c.head.args[1].position)) for c in fact_clauses(run)]
+    [('edge(a, b).', '<string>:1:9'), ('edge(b, c).', '<string>:2:9')]
+    """
+    return cast("list[ast.Clause]", _fact_prefix(run.source.text[:run.end], run.source, run.start)[0])
 
 
 def _fact_prefix(text: str, source: ast.Source, start: int = 0) -> tuple[list[ast.Statement], int, int]:

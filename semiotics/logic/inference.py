@@ -15,6 +15,7 @@ from importlib import resources
 from typing import TYPE_CHECKING, Any
 
 from semiotics.errors import LogicError, SemioticsError
+from semiotics.grammar.facts import FactRun
 from semiotics.grammar.parser import parse, parse_lone_atom
 from semiotics.grammar.syntax import (
     HEAD_PREFIX,
@@ -468,7 +469,7 @@ def undefined_predicates(model: Model) -> list[tuple[str, Position | None, str |
     (name, where it is used, the closest defined name)."""
     from semiotics.model.settings import closest
 
-    defined = {f.predicate for f in model.facts} | {c.head.predicate for c in model.clauses}
+    defined = model.facts.predicates() | model.clauses.head_predicates()
     defined |= {c.head.predicate for c in prelude()}
     found = []
     seen: set[str] = set()
@@ -486,6 +487,17 @@ _FACT_PARTS = operator.attrgetter("predicate", "args", "position")
 def _fact_of(clause: Clause) -> Fact:
     return Fact(clause.head.predicate, tuple(a.value for a in clause.head.args if isinstance(a, Const)),
                 clause.head.position)
+
+
+def _arity_uses(given: list[list[Fact] | FactRun]) -> Iterator[tuple[str, int, Position | None]]:
+    """Each given fact's predicate, arity and place; a run's predicates once
+    each (the first fact's place: the run holds one arity a predicate)."""
+    for part in given:
+        if isinstance(part, FactRun):
+            for predicate, columns in part.columns.items():
+                yield predicate, len(columns.rows[0]), part.position(predicate, 0)
+        else:
+            yield from ((f.predicate, len(f.args), f.position) for f in part)
 
 
 def _check_joins(model: Model) -> None:
@@ -543,19 +555,30 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
         _check_joins(model)
     base = prelude() if use_prelude else ()
     rules: list[Clause] = [c for c in base if not c.is_fact]
-    all_facts: list[Fact] = [_fact_of(c) for c in base if c.is_fact]
+    # The given facts in order: lists of single facts, and runs read column by column.
+    given: list[list[Fact] | FactRun] = [[_fact_of(c) for c in base if c.is_fact]]
     queries: list[Atom] = []
     if model is not None:
         rules.extend(model.rules)
-        all_facts.extend(model.facts)
+        for part in model.facts.parts():
+            if isinstance(part, FactRun):
+                given.append(part)
+            elif isinstance(given[-1], list):
+                given[-1].append(part)
+            else:
+                given.append([part])
         queries.extend(q.atom for q in model.queries)
     rules.extend(c for c in clauses if not c.is_fact)
-    all_facts.extend(facts)
-    all_facts.extend(_fact_of(c) for c in clauses if c.is_fact)
-    arities = check_arities(rules, ((f.predicate, len(f.args), f.position) for f in all_facts), queries)
+    given.append([*facts, *(_fact_of(c) for c in clauses if c.is_fact)])
+    arities = check_arities(rules, _arity_uses(given), queries)
     program = compile_program(rules)
     db = Database()
-    db.add_facts(map(_FACT_PARTS, all_facts))
+    for part in given:
+        if isinstance(part, FactRun):
+            for predicate, columns in part.columns.items():
+                db.add_rows(predicate, columns.rows, functools.partial(part.positions, predicate))
+        else:
+            db.add_facts(map(_FACT_PARTS, part))
     budget = current_limits().max_facts if max_facts is None else max_facts
     evaluate_program(program, db, provenance, budget)
     return Interpretation(model, db, program.clauses, arities)

@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import operator
 from collections import defaultdict
-from collections.abc import Iterable
-from itertools import repeat
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from semiotics.errors import SemioticsError
@@ -88,7 +87,10 @@ class Database:
 
     def __init__(self) -> None:
         self.relations: dict[str, Relation] = {}
-        self.origins: dict[tuple[str, Row], Position | None] = {}
+        self._origins: dict[tuple[str, Row], Position | None] = {}
+        # Runs of given facts whose places are not in _origins yet: (predicate,
+        # rows, their places): read on the first look at origins.
+        self._unplaced: list[tuple[str, list[Row], Callable[[], Iterable[Position | None]]]] = []
         # (predicate, facts, (plan, rank)) in derivation order; a Plan is of
         # semiotics.logic.plans (not imported here: plans import this module).
         # A fourth item True: the facts' ranks count up from the tag's, one a fact.
@@ -136,6 +138,20 @@ class Database:
             rel = self.relations[predicate] = Relation(predicate, arity)
         return rel
 
+    @property
+    def origins(self) -> dict[tuple[str, Row], Position | None]:
+        """Where each given fact was first written: ``origins[(predicate, args)]``."""
+        if self._unplaced:
+            origins = self._origins
+            with collector_paused():
+                for predicate, rows, places in self._unplaced:
+                    for row, place in zip(rows, places(), strict=True):
+                        key = (predicate, row)
+                        if key not in origins:
+                            origins[key] = place
+            self._unplaced = []
+        return self._origins
+
     def add_fact(self, predicate: str, args: Row, position: Position | None) -> None:
         if self.relation(predicate, len(args)).add(args):
             self.origins[(predicate, args)] = position
@@ -143,7 +159,6 @@ class Database:
     def add_facts(self, facts: Iterable[tuple[str, Row, Position | None]]) -> None:
         """Add given facts in bulk (the first place a repeated fact is written is kept)."""
         by_predicate: dict[str, dict[Row, Position | None]] = {}
-        origins = self.origins
         for predicate, args, position in facts:
             rows = by_predicate.get(predicate)
             if rows is None:
@@ -155,7 +170,19 @@ class Database:
             known = relation.tuples
             fresh = [r for r in rows if r not in known]
             relation.extend_new(fresh)
-            origins.update(zip(zip(repeat(predicate), fresh, strict=False), map(rows.__getitem__, fresh), strict=True))
+            self._unplaced.append((predicate, fresh, lambda rows=rows, fresh=fresh: map(rows.__getitem__, fresh)))
+
+    def add_rows(self, predicate: str, rows: list[Row], places: Callable[[], Iterable[Position | None]]) -> None:
+        """Add the given facts ``predicate(row)`` of ``rows`` (all of one arity,
+        repeats allowed), written where ``places()`` says, one a row, in order;
+        the places are read only when someone looks at :attr:`origins`."""
+        if not rows:
+            return
+        relation = self.relation(predicate, len(rows[0]))
+        known = relation.tuples
+        fresh = [r for r in dict.fromkeys(rows) if r not in known]
+        relation.extend_new(fresh)
+        self._unplaced.append((predicate, rows, places))
 
     def holds(self, predicate: str, args: Row) -> bool:
         rel = self.relations.get(predicate)

@@ -20,6 +20,7 @@ from semiotics.errors import (
     SignReferenceError,
 )
 from semiotics.files import decode_source
+from semiotics.grammar.facts import FactRun
 from semiotics.grammar.parser import parse
 from semiotics.grammar.syntax import (
     Block,
@@ -36,6 +37,7 @@ from semiotics.grammar.syntax import (
     Var,
 )
 from semiotics.limits import current_limits, how_to_raise
+from semiotics.model.given import Clauses, Facts
 from semiotics.model.settings import (
     did_you_mean,
     experiment_from_block,
@@ -217,7 +219,7 @@ def read_statements(
     read_once: set[Path] = set()
     # One frame per file being read: its remaining statements, its folder, the chain of files to it.
     frames: list[tuple[Iterator[Statement], Path, tuple[Path, ...]]] = [
-        (iter(parse(text, file).statements), here, stack)
+        (iter(parse(text, file, columnar=True).statements), here, stack)
     ]
     while frames:
         pending, folder, chain = frames[-1]
@@ -252,7 +254,7 @@ def read_statements(
         included = read_source(target, shown, statement.position)
         files.append(shown)
         read_once.add(target)  # a later include of it (not a cycle) adds nothing
-        frames.append((iter(parse(included, shown).statements), target.parent, (*chain, target)))
+        frames.append((iter(parse(included, shown, columnar=True).statements), target.parent, (*chain, target)))
     return statements, files
 
 
@@ -557,20 +559,28 @@ STRUCTURAL_PREDICATES = frozenset({
 })
 
 
+def _structural(predicate: str, what: str, position: Position | None) -> LogicError:
+    return LogicError(
+        f"'{predicate}' describes the signs' structure and comes only from sign declarations: "
+        f"a {what} cannot add to it",
+        position,
+        f"declare the sign instead (e.g. sign typeB {{ percept S1, S2 }} for percept facts); "
+        f"or give your relation another name than {predicate}",
+        code="structural-predicate",
+    )
+
+
+def _check_run(run: FactRun, errors: list[SemioticsError]) -> None:
+    """The checks of :func:`_check_clause`, per predicate of a run (its facts are ground)."""
+    for predicate in run.columns.keys() & STRUCTURAL_PREDICATES:
+        errors.extend(_structural(predicate, "fact", where) for where in run.positions(predicate))
+
+
 def _check_clause(clause: Clause, errors: list[SemioticsError]) -> None:
     predicate = clause.head.predicate
     if predicate in STRUCTURAL_PREDICATES:
         what = "fact" if clause.is_fact else "rule"
-        errors.append(
-            LogicError(
-                f"'{predicate}' describes the signs' structure and comes only from sign declarations: "
-                f"a {what} cannot add to it",
-                clause.head.position or clause.position,
-                f"declare the sign instead (e.g. sign typeB {{ percept S1, S2 }} for percept facts); "
-                f"or give your relation another name than {predicate}",
-                code="structural-predicate",
-            )
-        )
+        errors.append(_structural(predicate, what, clause.head.position or clause.position))
         return
     if not clause.body:
         if any(type(a) is Var for a in clause.head.args):
@@ -609,7 +619,7 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
     """Build and validate everything a model holds; raise every problem found."""
     errors: list[SemioticsError] = []
     signs: dict[str, Sign] = {}
-    clauses: list[Clause] = []
+    clauses: list[Clause | FactRun] = []
     queries: list[Query] = []
     worlds: dict[str, WorldSpec] = {}
     learners: dict[str, LearnerSpec] = {}
@@ -629,6 +639,9 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
             signs[statement.name] = _sign_from_decl(statement, errors)
         elif isinstance(statement, Clause):
             _check_clause(statement, errors)
+            clauses.append(statement)
+        elif isinstance(statement, FactRun):
+            _check_run(statement, errors)
             clauses.append(statement)
         elif isinstance(statement, Query):
             queries.append(statement)
@@ -663,18 +676,20 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
     for team in teams.values():
         _check_team(team, signs, worlds, learners, errors)
     raise_collected(errors)
-    facts = sign_facts(signs.values())
+    facts: list[tuple[Fact, ...] | FactRun] = [tuple(sign_facts(signs.values()))]
     for clause in clauses:
-        if clause.is_fact:
+        if isinstance(clause, FactRun):
+            facts.append(clause)
+        elif clause.is_fact:
             args = tuple(arg.value for arg in clause.head.args if isinstance(arg, Const))
-            facts.append(Fact(clause.head.predicate, args, clause.head.position))
+            facts.append((Fact(clause.head.predicate, args, clause.head.position),))
     return {
         "signs": tuple(signs.values()),
-        "clauses": tuple(clauses),
+        "clauses": Clauses(clauses),
         "queries": tuple(queries),
         "worlds": tuple(worlds.values()),
         "learners": tuple(learners.values()),
         "experiments": tuple(experiments.values()),
         "teams": tuple(teams.values()),
-        "facts": tuple(facts),
+        "facts": Facts(facts),
     }

@@ -12,9 +12,10 @@ from typing import Any
 from semiotics.errors import ConfigurationError, SignReferenceError
 from semiotics.grammar.syntax import Clause, Query
 from semiotics.limits import collector_paused
+from semiotics.model.given import Clauses, Facts
 from semiotics.model.loader import build_model_parts, read_source, read_statements
 from semiotics.model.settings import did_you_mean
-from semiotics.model.specs import ExperimentSpec, Fact, LearnerSpec, Sign, TeamSpec, WorldSpec
+from semiotics.model.specs import ExperimentSpec, LearnerSpec, Sign, TeamSpec, WorldSpec
 
 __all__ = ["Model", "load"]
 
@@ -31,7 +32,8 @@ class Model:
     signs
         Every sign, in declaration order.
     clauses
-        The file's own facts and rules, in order (sign blocks excluded).
+        The file's own facts and rules, in order (sign blocks excluded); runs
+        of plain facts are held column by column until read one by one.
     queries, worlds, learners, experiments
         The statements and blocks of the file, in order.
     facts
@@ -41,12 +43,12 @@ class Model:
     """
 
     signs: tuple[Sign, ...]
-    clauses: tuple[Clause, ...]
+    clauses: Clauses
     queries: tuple[Query, ...]
     worlds: tuple[WorldSpec, ...]
     learners: tuple[LearnerSpec, ...]
     experiments: tuple[ExperimentSpec, ...]
-    facts: tuple[Fact, ...] = field(compare=False, repr=False)
+    facts: Facts = field(compare=False, repr=False)
     files: tuple[str, ...] = field(default=(), compare=False)
     teams: tuple[TeamSpec, ...] = ()
 
@@ -62,7 +64,7 @@ class Model:
     @property
     def rules(self) -> tuple[Clause, ...]:
         """The file's rules (clauses with a body)."""
-        return tuple(c for c in self.clauses if not c.is_fact)
+        return self.clauses.rules
 
     def sign(self, name: str) -> Sign:
         """The sign called ``name``.
