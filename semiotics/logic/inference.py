@@ -573,12 +573,12 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
     arities = check_arities(rules, _arity_uses(given), queries)
     program = compile_program(rules)
     db = Database()
-    for part in given:
-        if isinstance(part, FactRun):
-            for predicate, columns in part.columns.items():
-                db.add_rows(predicate, columns.rows, functools.partial(part.positions, predicate))
+    for segment in given:
+        if isinstance(segment, FactRun):
+            for predicate, columns in segment.columns.items():
+                db.add_rows(predicate, columns.rows, functools.partial(segment.positions, predicate))
         else:
-            db.add_facts(map(_FACT_PARTS, part))
+            db.add_facts(map(_FACT_PARTS, segment))
     budget = current_limits().max_facts if max_facts is None else max_facts
     evaluate_program(program, db, provenance, budget)
     return Interpretation(model, db, program.clauses, arities)

@@ -7,6 +7,7 @@ and kept up to date; a sorted column answers orderings as ranges.
 
 from __future__ import annotations
 
+import functools
 import operator
 from collections import defaultdict
 from collections.abc import Callable, Iterable
@@ -170,7 +171,7 @@ class Database:
             known = relation.tuples
             fresh = [r for r in rows if r not in known]
             relation.extend_new(fresh)
-            self._unplaced.append((predicate, fresh, lambda rows=rows, fresh=fresh: map(rows.__getitem__, fresh)))
+            self._unplaced.append((predicate, fresh, functools.partial(map, rows.__getitem__, fresh)))
 
     def add_rows(self, predicate: str, rows: list[Row], places: Callable[[], Iterable[Position | None]]) -> None:
         """Add the given facts ``predicate(row)`` of ``rows`` (all of one arity,
