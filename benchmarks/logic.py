@@ -1,10 +1,13 @@
 """Speed of the inference engine against clingo, side by side in one run.
 
 Each workload is a program written as text, run end to end in process: parse
-the text, evaluate it, count the answers. Our engine runs with provenance on
-(every derived fact keeps its first derivation; ``explain`` rebuilds proofs
-from it). clingo grounds and solves the same program (``#show`` of the one
-relation counted). Both answer counts are checked to agree.
+the text, evaluate it, count the answers. Our engine runs twice, with
+provenance on (every derived fact keeps its first derivation; ``explain``
+rebuilds proofs from it) and off. clingo grounds and solves the same program
+(``#show`` of the one relation counted). The three answer counts are checked
+to agree. The three run in turn in each repeat; the table gives the medians
+of the times and of the per-repeat ratios, and the machine's load average
+before and after.
 
 - ``chain N``: transitive closure of a chain of N nodes (N*(N-1)/2 answers).
 - ``random-tc``: transitive closure of random directed graphs of 400 nodes
@@ -30,6 +33,7 @@ its column is skipped. Also times ``build_mapping`` plus the full
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import statistics
 import time
@@ -177,17 +181,25 @@ def timed(fn: Callable[..., int], *args: object, repeats: int) -> tuple[float, i
     return statistics.median(times), result
 
 
-def interleaved(runs: dict[str, Callable[[], int]], repeats: int) -> dict[str, tuple[list[float], int]]:
+def interleaved(runs: dict[str, Callable[[], int]], repeats: int) -> dict[str, tuple[list[float], list[float], int]]:
     """Each function once per repeat, in turn, so that a change in the machine's
-    load falls on all of them alike; the times of each, and its last result."""
-    out: dict[str, tuple[list[float], int]] = {name: ([], 0) for name in runs}
+    load falls on all of them alike; the wall-clock and CPU times of each, and
+    its last result."""
+    out: dict[str, tuple[list[float], list[float], int]] = {name: ([], [], 0) for name in runs}
     for _ in range(repeats):
         for name, fn in runs.items():
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             result = fn()
-            out[name][0].append(time.perf_counter() - t0)
-            out[name] = (out[name][0], result)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            out[name][0].append(wall)
+            out[name][1].append(cpu)
+            out[name] = (out[name][0], out[name][1], result)
     return out
+
+
+def _ratio(found: dict[str, tuple[list[float], list[float], int]], name: str, kind: int) -> float:
+    """The median of the per-repeat ratios of ``name``'s times to clingo's (kind 0: wall, 1: CPU)."""
+    return statistics.median(a / b for a, b in zip(found[name][kind], found["clingo"][kind], strict=True))
 
 
 def main() -> None:
@@ -206,10 +218,12 @@ def main() -> None:
     if args.only:
         workloads = [w for w in workloads if any(w.name.startswith(o) for o in args.only)]
     ours(chain(3))  # build the parser outside the timings
+    print("load average (1, 5, 15 min) at the start: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
     print(f"medians of {args.repeats} runs, end to end from text, the engines in turn in each repeat;")
-    print("ratios: the medians of the per-repeat ratios ours / clingo, provenance on and off")
+    print("ratios: the medians of the per-repeat ratios ours / clingo, provenance on and off,")
+    print("of wall-clock time and of CPU time (this process's, clingo's included)")
     print(f"{'workload':<22} {'answers':>9} {'ours+prov (s)':>14} {'ours no prov (s)':>17} "
-          f"{'clingo (s)':>11} {'prov/clingo':>12} {'noprov/clingo':>14}")
+          f"{'clingo (s)':>11} {'prov/clingo':>12} {'noprov/clingo':>14} {'cpu prov':>9} {'cpu noprov':>11}")
     for workload in workloads:
         runs: dict[str, Callable[[], int]] = {
             "prov": lambda w=workload: ours(w, True),
@@ -218,18 +232,19 @@ def main() -> None:
         if have_clingo:
             runs["clingo"] = lambda w=workload: clingo_count(w)
         found = interleaved(runs, args.repeats)
-        count = found["prov"][1]
-        assert found["plain"][1] == count, (found["plain"][1], count)
+        count = found["prov"][2]
+        assert found["plain"][2] == count, (found["plain"][2], count)
         t_prov, t_plain = statistics.median(found["prov"][0]), statistics.median(found["plain"][0])
         line = f"{workload.name:<22} {count:>9} {t_prov:>14.3f} {t_plain:>17.3f}"
         if have_clingo:
-            assert found["clingo"][1] == count, (workload.name, found["clingo"][1], count)
-            ratio = statistics.median(a / b for a, b in zip(found["prov"][0], found["clingo"][0], strict=True))
-            plain = statistics.median(a / b for a, b in zip(found["plain"][0], found["clingo"][0], strict=True))
-            line += f" {statistics.median(found['clingo'][0]):>11.3f} {ratio:>12.2f} {plain:>14.2f}"
+            assert found["clingo"][2] == count, (workload.name, found["clingo"][2], count)
+            line += (f" {statistics.median(found['clingo'][0]):>11.3f} {_ratio(found, 'prov', 0):>12.2f}"
+                     f" {_ratio(found, 'plain', 0):>14.2f} {_ratio(found, 'prov', 1):>9.2f}"
+                     f" {_ratio(found, 'plain', 1):>11.2f}")
         else:
             line += f" {'(no clingo)':>11}"
         print(line, flush=True)
+    print("load average (1, 5, 15 min) at the end: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
     if args.only:
         return
