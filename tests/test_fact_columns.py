@@ -102,8 +102,8 @@ def test_a_predicate_with_two_arities_ends_a_run_and_is_reported_where_it_is():
 
 def test_a_structural_predicate_in_a_run_is_refused_at_each_fact():
     with pytest.raises(ErrorGroup) as found:
-        load("e(a).\nslot(b, s, 0).\n  slot(c, s, 1).\n")
-    assert [str(e.position) for e in found.value.errors] == ["<string>:2:1", "<string>:3:3"]
+        load("e(a).\nslot(b, s, 0).\npercept(b, s).\n  slot(c, s, 1).\n")
+    assert [str(e.position) for e in found.value.errors] == ["<string>:2:1", "<string>:3:1", "<string>:4:3"]
     assert all(e.code == "structural-predicate" for e in found.value.errors)
 
 

@@ -571,9 +571,10 @@ def _structural(predicate: str, what: str, position: Position | None) -> LogicEr
 
 
 def _check_run(run: FactRun, errors: list[SemioticsError]) -> None:
-    """The checks of :func:`_check_clause`, per predicate of a run (its facts are ground)."""
-    for predicate in run.columns.keys() & STRUCTURAL_PREDICATES:
-        errors.extend(_structural(predicate, "fact", where) for where in run.positions(predicate))
+    """The checks of :func:`_check_clause` for a run's facts (ground), in the order written."""
+    found = [(where.line, where.column, predicate, where) for predicate in run.columns
+             if predicate in STRUCTURAL_PREDICATES for where in run.positions(predicate)]
+    errors.extend(_structural(predicate, "fact", where) for _, _, predicate, where in sorted(found))
 
 
 def _check_clause(clause: Clause, errors: list[SemioticsError]) -> None:
