@@ -25,7 +25,7 @@ from semiotics.learning.tables import array_header, data_error, read_member, rea
 from semiotics.learning.transitions import COLUMNS, Transitions, describe
 from semiotics.limits import current_limits, how_to_raise
 
-__all__ = ["save_transitions", "load_transitions", "FORMAT"]
+__all__ = ["save_transitions", "load_transitions", "check_rows", "FORMAT"]
 
 FORMAT = "semiotics-transitions-1"
 
@@ -113,7 +113,32 @@ def _load_archive(archive: zipfile.ZipFile, shown: str, observer: Any) -> Transi
     columns = {name: read_member(archive, f"{name}.npy", headers[name][0], headers[name][1], shown).astype(np.int64)
                for name in COLUMNS}
     n_states = math.prod(len(a) for a in found["alphabets"])
-    n_actions = len(found["actions"])
+    check_rows(shown, columns, runs, n_states, len(found["actions"]))
+    return Transitions(found["agent"], found["sensors"], found["alphabets"], found["actions"], runs,
+                       *(columns[n] for n in COLUMNS))
+
+
+def check_rows(shown: str, columns: dict[str, np.ndarray], runs: int, n_states: int, n_actions: int) -> None:
+    """Refuse rows (the arrays :data:`~semiotics.learning.transitions.COLUMNS` names) with an index out of
+    range (runs, states, actions, rewards 0/1), a count below 1 or above 2^53, or rows not sorted by
+    (run, state, action, next, reward) without repeats.
+
+    Raises
+    ------
+    DataError
+        Naming ``shown`` (the file the rows came from).
+
+    Examples
+    --------
+    >>> rows = {"run": np.array([0, 0]), "state": np.array([1, 1]), "action": np.array([0, 0]),
+    ...         "next": np.array([2, 2]), "reward": np.array([0, 1]), "count": np.array([3, 1])}
+    >>> check_rows("t.npz", rows, 1, 4, 2)
+    >>> check_rows("t.npz", {**rows, "reward": np.array([1, 0])}, 1, 4, 2)
+    Traceback (most recent call last):
+    ...
+    semiotics.errors.DataError: t.npz: error: the rows are not sorted by (run, state, action, next, reward) without repeats
+    """
+    rows = len(columns["run"])
     for name, high in (("run", runs), ("state", n_states), ("action", n_actions), ("next", n_states), ("reward", 2)):
         values = columns[name]
         if values.size and (values.min() < 0 or values.max() >= high):
@@ -125,8 +150,6 @@ def _load_archive(archive: zipfile.ZipFile, shown: str, observer: Any) -> Transi
     order = np.lexsort(tuple(columns[n] for n in reversed(COLUMNS[:5])))
     if rows and (np.any(order != np.arange(rows)) or _repeated(columns)):
         raise data_error(shown, "the rows are not sorted by (run, state, action, next, reward) without repeats")
-    return Transitions(found["agent"], found["sensors"], found["alphabets"], found["actions"], runs,
-                       *(columns[n] for n in COLUMNS))
 
 
 def _repeated(columns: dict[str, np.ndarray]) -> bool:

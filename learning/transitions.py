@@ -25,9 +25,12 @@ from semiotics.learning.engine import Record, regrow
 from semiotics.limits import current_limits, how_to_raise
 
 __all__ = ["Transitions", "COLUMNS", "empty_record", "ensure_room", "from_record", "from_counts",
-           "check_key_range", "room", "describe"]
+           "check_key_range", "room", "describe", "run_rows", "from_run_rows", "ROW_COLUMNS"]
 
 COLUMNS = ("run", "state", "action", "next", "reward", "count")
+
+#: The columns of one run's rows (:func:`run_rows`): :data:`COLUMNS` without ``run``.
+ROW_COLUMNS = COLUMNS[1:]
 
 
 @dataclass(frozen=True, eq=False)
@@ -176,3 +179,32 @@ def from_counts(counted: Sequence[Mapping[tuple[int, int, int, int], int]], obse
         for c, part in zip(columns, _rows(keys, counts, n_states, n_actions, r), strict=True):
             c.append(part)
     return _build(columns, describe(observer), len(counted))
+
+
+def run_rows(transitions: Transitions, k: int) -> np.ndarray:
+    """Run k's rows as one int64 array (rows, 5) of :data:`ROW_COLUMNS` (an experiment's run file keeps them).
+
+    Examples
+    --------
+    >>> t = Transitions("a", ("s",), (("x", "y"),), ("go",), 2, np.array([0, 1]), np.array([0, 1]),
+    ...                 np.array([0, 0]), np.array([1, 0]), np.array([0, 1]), np.array([4, 2]))
+    >>> run_rows(t, 1).tolist()
+    [[1, 0, 0, 1, 2]]
+    >>> info = {"agent": "a", "sensors": ("s",), "alphabets": (("x", "y"),), "actions": ("go",)}
+    >>> from_run_rows([run_rows(t, 0), run_rows(t, 1)], info).count.tolist()
+    [4, 2]
+    """
+    one = transitions.of_run(k)
+    return np.stack([getattr(one, name) for name in ROW_COLUMNS], axis=1).astype(np.int64)
+
+
+def from_run_rows(parts: Sequence[np.ndarray], info: Mapping[str, Any]) -> Transitions:
+    """The :class:`Transitions` of runs 0 .. len(parts) - 1 from their :func:`run_rows`; ``info`` names the
+    agent, sensors, alphabets and actions (:func:`describe`)."""
+    columns: list[list[np.ndarray]] = [[] for _ in COLUMNS]
+    for r, rows in enumerate(parts):
+        rows = np.asarray(rows, dtype=np.int64).reshape(-1, len(ROW_COLUMNS))
+        columns[0].append(np.full(len(rows), r, dtype=np.int64))
+        for c, j in zip(columns[1:], range(len(ROW_COLUMNS)), strict=True):
+            c.append(rows[:, j])
+    return _build(columns, info, len(parts))

@@ -1,7 +1,8 @@
 """An experiment's completed runs, kept as they finish: ``OUT/NAME/runs/run_NNNNN.npz`` and ``key.txt``.
 
 Each run file holds the run's arrays (``curve_ARM``; ``q_ARM``, ``counts_ARM``
-with saved tables) and a stamp: its run index, the experiment's seed, the
+with saved tables; ``transitions_ARM``, the run's (state, action, next state,
+reward, count) rows, with saved transitions) and a stamp: its run index, the experiment's seed, the
 experiment's key (:func:`~semiotics.learning.experiments.provenance.checkpoint_key`)
 and an HMAC-SHA256 of its arrays keyed by that key. On resume every file is
 checked against all of them before it is kept (:func:`prepare_runs`). While an
@@ -103,13 +104,14 @@ def load_run(path: Path, index: int, seed: int, key: str,
             data = {}
             for name, (shape, dtype) in expected.items():
                 array = archive[name]
-                if array.shape != shape:
-                    raise bad(f"{name} has shape {array.shape}, not {shape}")
+                if len(array.shape) != len(shape) or any(e not in (-1, f) for e, f in zip(shape, array.shape, strict=True)):
+                    shown = str(shape).replace("-1", "any")
+                    raise bad(f"{name} has shape {array.shape}, not {shown}")
                 if array.dtype != dtype:
                     raise bad(f"{name} holds {array.dtype}, not {dtype}")
                 if not np.all(np.isfinite(array)):
                     raise bad(f"{name} holds values that are not finite")
-                if name.startswith(("curve_", "counts_")) and (array < 0).any():
+                if name.startswith(("curve_", "counts_", "transitions_")) and (array < 0).any():
                     raise bad(f"{name} holds negative values")
                 data[name] = array
             digest = archive["meta_digest"]
@@ -161,12 +163,14 @@ def lock_folder(directory: Path) -> Any:
     return handle
 
 def prepare_runs(spec: Any, plan: Any, runs_dir: Path | None, key: str, resume: bool, strict: bool,
-                 save_tables: bool, warn: Callable[[str], None] | None) -> dict[int, dict[str, np.ndarray]]:
+                 save_tables: bool, warn: Callable[[str], None] | None,
+                 save_transitions: bool = False) -> dict[int, dict[str, np.ndarray]]:
     """The completed runs to keep (verified), after preparing ``runs_dir`` for the others.
 
     Without ``resume`` the folder is emptied. With it, each run file is checked
-    (:func:`load_run`); a file that fails is reported through ``warn`` and
-    computed again, or, with ``strict``, refused.
+    (:func:`load_run`, and its transitions' rows as a transitions file's are);
+    a file that fails is reported through ``warn`` and computed again, or,
+    with ``strict``, refused.
     """
     done: dict[int, dict[str, np.ndarray]] = {}
     if runs_dir is None:
@@ -186,7 +190,7 @@ def prepare_runs(spec: Any, plan: Any, runs_dir: Path | None, key: str, resume: 
                 raise ConfigurationError(
                     f"{runs_dir} holds runs made with other settings, another file or other tables; cannot resume",
                     None, "rerun without --resume to start over")
-        expected = plan.expected(save_tables)
+        expected = plan.expected(save_tables, save_transitions)
         report = warn or (lambda message: warnings.warn(message, stacklevel=3))
         for path in files:
             match = _RUN_FILE.fullmatch(path.name)
@@ -196,7 +200,9 @@ def prepare_runs(spec: Any, plan: Any, runs_dir: Path | None, key: str, resume: 
                 index = int(match.group(1))
                 if index >= spec.runs:
                     continue
-                done[index] = load_run(path, index, spec.seed, key, expected)
+                data = load_run(path, index, spec.seed, key, expected)
+                _check_transitions(path, data, plan)
+                done[index] = data
             except DataError as err:
                 if strict:
                     raise DataError(err.message, None, "without --strict it is reported and computed again") from None
@@ -207,6 +213,22 @@ def prepare_runs(spec: Any, plan: Any, runs_dir: Path | None, key: str, resume: 
     output_directory(runs_dir.parent, runs_dir.name)
     atomic_write_text(stamp, key + "\n")
     return done
+
+
+def _check_transitions(path: Path, data: dict[str, np.ndarray], plan: Any) -> None:
+    """Check a run file's transitions rows (``transitions_ARM``) as a saved transitions file's rows are."""
+    from semiotics.learning.transition_files import check_rows
+    from semiotics.learning.transitions import ROW_COLUMNS
+
+    for name, rows in data.items():
+        if name.startswith("transitions_"):
+            observer = plan.observer(name[len("transitions_"):])
+            columns = {"run": np.zeros(len(rows), dtype=np.int64),
+                       **{c: rows[:, j] for j, c in enumerate(ROW_COLUMNS)}}
+            try:
+                check_rows(str(path), columns, 1, observer.n_states, len(observer.actions))
+            except DataError as err:
+                raise DataError(f"{path}: {name}: {err.message}", Position(str(path), 0, 0)) from None
 
 
 def read_key(stamp: Path) -> str:

@@ -3,7 +3,9 @@
 :func:`finish` turns the completed runs into an :class:`ExperimentResult`
 (curves and metrics) and :func:`write_outputs` writes ``curves.csv``
 (``arm,run,episode,food``), ``metrics.json``, ``config.json``, ``curves.png``
-and, with saved tables, ``tables/ARM.npz``, each file atomically.
+and, with saved tables, ``tables/ARM.npz``, with saved transitions
+``transitions/ARM.transitions.npz`` (one file per learning arm, every run in
+it; a team experiment's arms are its members), each file atomically.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from semiotics.learning.experiments.provenance import plain
 from semiotics.learning.metrics import arm_metrics, compare_arms
 from semiotics.learning.plots import curves_png, experiment_title
 from semiotics.learning.tables import save_table
+from semiotics.learning.transition_files import save_transitions
+from semiotics.learning.transitions import Transitions, describe, from_run_rows
 from semiotics.model.specs import ExperimentSpec, TeamSpec
 
 __all__ = ["ExperimentResult", "finish", "write_outputs", "curves_csv", "title_of"]
@@ -41,6 +45,7 @@ class ExperimentResult:
     metrics: dict[str, Any]
     config: dict[str, Any]
     tables: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    transitions: dict[str, Transitions] = field(default_factory=dict)
 
     def arm(self, name: str) -> np.ndarray:
         """The curves of one arm, NaN-padded runs and episodes dropped: (runs, episodes)."""
@@ -53,18 +58,29 @@ def _trimmed(data: np.ndarray) -> np.ndarray:
     return data[:, ~np.isnan(data).all(axis=0)]
 
 
+def _transitions(arms: tuple[str, ...], plan: Any, done: dict[int, dict[str, np.ndarray]],
+                 runs: int) -> dict[str, Transitions]:
+    """Each arm's transitions over every run, from the run files' rows (arms whose run files hold them)."""
+    return {arm: from_run_rows([done[i][f"transitions_{arm}"] for i in range(runs)], describe(plan.observer(arm)))
+            for arm in arms if f"transitions_{arm}" in done[0]}
+
+
 def finish(spec: Any, arms: tuple[str, ...], plan: Any, done: dict[int, dict[str, np.ndarray]],
-           config: dict[str, Any], directory: Path | None, save_tables: bool) -> ExperimentResult:
+           config: dict[str, Any], directory: Path | None, save_tables: bool,
+           save_transitions: bool = False) -> ExperimentResult:
     """The result of an experiment whose runs are all ``done`` (its outputs written in ``directory``, if any)."""
+    transitions = _transitions(arms, plan, done, spec.runs) if save_transitions else {}
     if isinstance(plan, TeamPlan):
         curves = plan.curves(done)
         result = ExperimentResult(spec, arms, curves, team_metrics(arms, curves), config,
-                                  plan.tables(done) if save_tables else {})
+                                  plan.tables(done) if save_tables else {}, transitions)
         if directory is not None:
             write_outputs(result, directory, plan)
         return result
     if "source" in arms and spec.sources != "per-run":
-        plan.fixed_source()  # its curves (recomputed identically after a resume)
+        plan.fixed_source(save_transitions)  # its curves (recomputed identically after a resume)
+        if plan.source_transitions is not None and save_transitions:
+            transitions["source"] = plan.source_transitions
     # The source may learn for another budget (source_steps): its curves are NaN past their end.
     episodes = max(len(data) for data in done[0].values() if data.ndim == 1)
     source_runs = len(plan.shared[2]) if "source" in arms and plan.shared is not None else 0
@@ -104,7 +120,7 @@ def finish(spec: Any, arms: tuple[str, ...], plan: Any, done: dict[int, dict[str
                                np.stack([done[i][f"counts_{arm}"] for i in range(spec.runs)]))
         if plan.shared is not None:
             tables["source"] = (plan.shared[0], plan.shared[1])
-    result = ExperimentResult(spec, arms, curves, metrics, config, tables)
+    result = ExperimentResult(spec, arms, curves, metrics, config, tables, transitions)
     if directory is not None:
         write_outputs(result, directory, plan)
     return result
@@ -123,8 +139,13 @@ def curves_csv(result: ExperimentResult) -> str:
 
 
 def write_outputs(result: ExperimentResult, directory: Path, plan: Any) -> None:
-    """``curves.csv``, ``metrics.json``, ``config.json``, ``curves.png`` (and ``tables/``) in ``directory``."""
+    """``curves.csv``, ``metrics.json``, ``config.json``, ``curves.png`` (and ``tables/``, ``transitions/``)
+    in ``directory``."""
     output_directory(directory.parent, directory.name)
+    for arm, recorded in result.transitions.items():
+        output_directory(directory, "transitions")
+        save_transitions(directory / "transitions" / f"{arm}.transitions.npz", recorded,
+                         extra={"experiment": result.spec.name, "arm": arm})
     atomic_write_text(directory / "curves.csv", curves_csv(result))
     atomic_write_text(directory / "metrics.json", json.dumps(result.metrics, indent=2, sort_keys=True) + "\n")
     atomic_write_text(directory / "config.json", json.dumps(result.config, indent=2, sort_keys=True) + "\n")

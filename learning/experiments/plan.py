@@ -44,6 +44,7 @@ from semiotics.learning.metrics import arm_metrics
 from semiotics.learning.tables import load_table
 from semiotics.learning.train import Budget, Result, initial_tables, train, train_team
 from semiotics.learning.transfer import aggregate, symmetrize, transfer
+from semiotics.learning.transitions import Transitions, run_rows
 from semiotics.learning.validation import mapping_options, team_observers
 from semiotics.model.specs import ExperimentSpec, TeamSpec
 from semiotics.network.mapping import build_mapping
@@ -94,8 +95,9 @@ class TeamPlan:
         self.arms = member_names([agent for agent, _ in spec.members()])
         self.seeds = run_seeds(spec.seed, spec.runs)
 
-    def expected(self, save_tables: bool) -> dict[str, tuple[tuple[int, ...], np.dtype[Any]]]:
-        """The arrays of a run file, their shapes and dtypes."""
+    def expected(self, save_tables: bool, save_transitions: bool = False
+                 ) -> dict[str, tuple[tuple[int, ...], np.dtype[Any]]]:
+        """The arrays of a run file, their shapes (-1: any length) and dtypes."""
         floats, integers = np.dtype(np.float64), np.dtype(np.int64)
         shapes: dict[str, tuple[tuple[int, ...], np.dtype[Any]]] = {}
         for arm, observer in zip(self.arms, self.observers, strict=True):
@@ -103,15 +105,17 @@ class TeamPlan:
             if save_tables:
                 table = (*observer.shape, len(observer.actions))
                 shapes[f"q_{arm}"], shapes[f"counts_{arm}"] = (table, floats), (table, integers)
+            if save_transitions:
+                shapes[f"transitions_{arm}"] = ((-1, 5), integers)
         return shapes
 
-    def batch(self, a: int, b: int, keep_tables: bool) -> list[dict[str, np.ndarray]]:
+    def batch(self, a: int, b: int, keep_tables: bool, keep_transitions: bool = False) -> list[dict[str, np.ndarray]]:
         """Runs ``a..b-1``: in this process, or split across the pool's workers."""
         if self.pool is not None and self.task is not None and b - a > 1:
             run_range, model, name, settings = self.task
             bounds = np.linspace(a, b, min(self.jobs, b - a) + 1).astype(int)
             futures = [self.pool.submit(run_range, model, name, int(lo), int(hi), save_tables=keep_tables,
-                                        **settings)
+                                        save_transitions=keep_transitions, **settings)
                        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
             done: list[dict[str, np.ndarray]] = []
             for future, lo, hi in zip(futures, bounds[:-1], bounds[1:], strict=True):
@@ -121,7 +125,8 @@ class TeamPlan:
             return done
         spec = self.spec
         result = train_team(self.interpretation, self.observers, self.learners, Budget(spec.steps, b - a, spec.episode),
-                            share_every=spec.share or None, seeds=self.seeds[a:b])
+                            share_every=spec.share or None, seeds=self.seeds[a:b],
+                            record_transitions=keep_transitions)
         out: list[dict[str, np.ndarray]] = []
         for i in range(b - a):
             data: dict[str, np.ndarray] = {}
@@ -130,6 +135,8 @@ class TeamPlan:
                 if keep_tables:
                     data[f"q_{arm}"] = np.ascontiguousarray(result.q[k][i], dtype=np.float64)
                     data[f"counts_{arm}"] = np.ascontiguousarray(result.counts[k][i], dtype=np.int64)
+                if result.transitions is not None:
+                    data[f"transitions_{arm}"] = run_rows(result.transitions[k], i)
             out.append(data)
         if self.on_steps is not None:
             self.on_steps((b - a) * spec.steps)
@@ -201,10 +208,12 @@ class TransferPlan:
         self.compare_seeds = [run_seeds(phase_seed(spec.seed, 2 + j), spec.runs) for j in range(len(spec.compare))]
         self.target_init = model.learner(spec.target.learner)
         self.shared: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # q, counts, curves
+        self.source_transitions: Transitions | None = None  # a shared or aggregate source's, when recorded
         self.on_steps: Callable[[int], None] | None = None
 
-    def expected(self, save_tables: bool) -> dict[str, tuple[tuple[int, ...], np.dtype[Any]]]:
-        """The arrays of a run file, their shapes and dtypes."""
+    def expected(self, save_tables: bool, save_transitions: bool = False
+                 ) -> dict[str, tuple[tuple[int, ...], np.dtype[Any]]]:
+        """The arrays of a run file, their shapes (-1: any length) and dtypes."""
         per_run_source = self.spec.source.table is None and self.spec.sources == "per-run"
         shapes: dict[str, tuple[tuple[int, ...], np.dtype[Any]]] = {}
         observers = {"target": self.target_obs, "baseline": self.target_obs}
@@ -218,6 +227,8 @@ class TransferPlan:
             if save_tables:
                 table = (*observer.shape, len(observer.actions))
                 shapes[f"q_{arm}"], shapes[f"counts_{arm}"] = (table, floats), (table, integers)
+            if save_transitions:  # (state, action, next, reward, count) rows, as many as the run's distinct steps
+                shapes[f"transitions_{arm}"] = ((-1, 5), integers)
         if self.spec.transfer == "rules":  # the source's rules kept and dropped in the run
             shapes["rules_kept_dropped"] = ((2,), integers)
         return shapes
@@ -234,10 +245,21 @@ class TransferPlan:
             finished[0] = done
         return tick
 
-    def fixed_source(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """The source used by every run (shared, aggregate or from a file), or None."""
+    def observer(self, arm: str) -> Observer:
+        """The observer of an arm (source, target, baseline or a compared arm)."""
+        if arm == "source":
+            return self.source_obs
+        if arm in ("target", "baseline"):
+            return self.target_obs
+        names = [f"{a.agent}_{a.learner}" for a in self.spec.compare]
+        return self.compare_obs[names.index(arm)]
+
+    def fixed_source(self, record: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The source used by every run (shared, aggregate or from a file), or None; with ``record``, a
+        source trained here also keeps its transitions (``source_transitions``)."""
         spec = self.spec
-        if self.shared is not None:
+        if self.shared is not None and not (record and self.source_transitions is None
+                                            and spec.source.table is None):
             return self.shared
         if spec.source.table is not None:
             table = load_table(spec.source.table, self.source_obs)
@@ -247,27 +269,32 @@ class TransferPlan:
             self.shared = (table.q, table.counts, np.zeros((0, 0)))
         elif spec.sources in ("shared", "aggregate"):
             k = 1 if spec.sources == "shared" else spec.aggregate
-            result = self._train(self.source_obs, spec.source.learner, k, self.source_seeds[:k], steps=spec.source_budget)
+            result = self._train(self.source_obs, spec.source.learner, k, self.source_seeds[:k],
+                                 steps=spec.source_budget, record=record)
+            self.source_transitions = result.transitions
             q, counts = aggregate(result.q, result.counts) if k > 1 else (result.q[0], result.counts[0])
             self.shared = (q, counts, result.food.astype(np.float64))
         return self.shared
 
     def _train(self, observer: Observer, learner: str, runs: int, seeds: list[np.random.SeedSequence],
-               start: np.ndarray | None = None, steps: int | None = None) -> Result:
+               start: np.ndarray | None = None, steps: int | None = None, record: bool = False) -> Result:
         budget = Budget(steps or self.spec.steps, runs, self.spec.episode)
         return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool,
-                     progress=self.tick())
+                     progress=self.tick(), record_transitions=record)
 
-    def batch(self, a: int, b: int, keep_tables: bool) -> list[dict[str, np.ndarray]]:
-        """Run the runs a..b-1 of every arm."""
+    def batch(self, a: int, b: int, keep_tables: bool, keep_transitions: bool = False) -> list[dict[str, np.ndarray]]:
+        """Run the runs a..b-1 of every arm (with ``keep_transitions``, each learning arm's transitions too)."""
         spec, n = self.spec, b - a
-        fixed = self.fixed_source()
+        fixed = self.fixed_source(keep_transitions)
         out: list[dict[str, np.ndarray]] = [{} for _ in range(n)]
         if fixed is None:
-            source = self._train(self.source_obs, spec.source.learner, n, self.source_seeds[a:b], steps=spec.source_budget)
+            source = self._train(self.source_obs, spec.source.learner, n, self.source_seeds[a:b],
+                                 steps=spec.source_budget, record=keep_transitions)
             source_q, source_counts = source.q, source.counts
             for i in range(n):
                 out[i]["curve_source"] = source.food[i].astype(np.float64)
+                if source.transitions is not None:
+                    out[i]["transitions_source"] = run_rows(source.transitions, i)
         else:
             q, counts, _ = fixed
             per_run = q.ndim == len(self.mapping.source_shape) + 2
@@ -292,18 +319,20 @@ class TransferPlan:
             starts.append(transfer(q_i, c_i, self.mapping, spec.transfer, init[i].reshape(shape), spec.counting,
                                    source_mask=self.source_obs.allowed, target_mask=self.target_obs.allowed))
         start = np.stack(starts)
-        target = self._train(self.target_obs, spec.target.learner, n, seeds, start)
-        baseline = self._train(self.target_obs, spec.target.learner, n, seeds)
+        target = self._train(self.target_obs, spec.target.learner, n, seeds, start, record=keep_transitions)
+        baseline = self._train(self.target_obs, spec.target.learner, n, seeds, record=keep_transitions)
         results = {"target": target, "baseline": baseline}
         for j, arm in enumerate(spec.compare):
             results[f"{arm.agent}_{arm.learner}"] = self._train(self.compare_obs[j], arm.learner, n,
-                                                                 self.compare_seeds[j][a:b])
+                                                                 self.compare_seeds[j][a:b], record=keep_transitions)
         for i in range(n):
             for arm_name, result in results.items():
                 out[i][f"curve_{arm_name}"] = result.food[i].astype(np.float64)
                 if keep_tables:
                     out[i][f"q_{arm_name}"] = result.q[i]
                     out[i][f"counts_{arm_name}"] = result.counts[i]
+                if result.transitions is not None:
+                    out[i][f"transitions_{arm_name}"] = run_rows(result.transitions, i)
             if keep_tables and fixed is None:
                 out[i]["q_source"] = source_q[i]
                 out[i]["counts_source"] = source_counts[i]

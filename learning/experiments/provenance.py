@@ -183,8 +183,11 @@ def refuse_other_settings(directory: Path, config: Mapping[str, Any], key: str, 
         "add --force to replace them, or give another --out (results/<experiment>/ is the default place)")
 
 
-def checkpoint_key(config: dict[str, Any], save_tables: bool) -> str:
-    """The SHA-256 of what the results depend on (:data:`KEYED`, and whether run files hold tables)."""
-    return hashlib.sha256(json.dumps([config["experiment"], config["world"], config["learners"],
-                                      config["file_sha256"], config["tables_sha256"], save_tables],
-                                     sort_keys=True).encode()).hexdigest()
+def checkpoint_key(config: dict[str, Any], save_tables: bool, save_transitions: bool = False) -> str:
+    """The SHA-256 of what the results depend on (:data:`KEYED`, and whether run files hold tables and
+    transitions)."""
+    keyed = [config["experiment"], config["world"], config["learners"], config["file_sha256"],
+             config["tables_sha256"], save_tables]
+    if save_transitions:  # (the key of a run without them is the one it always was)
+        keyed.append("transitions")
+    return hashlib.sha256(json.dumps(keyed, sort_keys=True).encode()).hexdigest()

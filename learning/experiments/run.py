@@ -124,6 +124,7 @@ def run_experiment(
     jobs: int = 1,
     resume: bool = False,
     save_tables: bool = False,
+    save_transitions: bool = False,
     progress: Callable[[int, int], None] | None = None,
     on_steps: Callable[[int], None] | None = None,
     batch: int | None = None,
@@ -141,10 +142,19 @@ def run_experiment(
         The model and the experiment block's name.
     out
         A directory; ``out/NAME`` receives ``curves.csv``, ``metrics.json``,
-        ``curves.png``, ``config.json`` (and ``tables/`` with ``save_tables``);
-        completed runs are kept under ``out/NAME/runs/`` as they finish.
+        ``curves.png``, ``config.json`` (and ``tables/`` with ``save_tables``,
+        ``transitions/`` with ``save_transitions``); completed runs are kept
+        under ``out/NAME/runs/`` as they finish.
     jobs
         Worker processes (results do not depend on it).
+    save_transitions
+        Record every learning arm's transitions (every run's counted (state,
+        action, next state, reward) steps; the curves and tables are the same
+        either way) into ``ExperimentResult.transitions`` and, with ``out``,
+        ``out/NAME/transitions/ARM.transitions.npz``
+        (:mod:`~semiotics.learning.transition_files`). Run files keep each
+        run's rows, so a resumed experiment's transitions equal an
+        uninterrupted one's.
     resume
         Keep the completed runs found in ``out/NAME/runs/`` and compute the rest.
         Each run file is checked (its run index, seed, the experiment's key and
@@ -190,7 +200,7 @@ def run_experiment(
     arms = arm_names(spec)
     directory = Path(out) / spec.name if out is not None else None
     runs_dir = directory / "runs" if directory is not None else None
-    key = checkpoint_key(config, save_tables)
+    key = checkpoint_key(config, save_tables, save_transitions)
     if directory is not None:
         refuse_other_settings(directory, config, key, force=force, resume=resume)
     lock = lock_folder(directory) if directory is not None else None
@@ -199,15 +209,15 @@ def run_experiment(
         plan.on_steps = on_steps
         if isinstance(plan, TeamPlan):  # a worker computes a slice of runs as run_range does
             plan.task = (run_range, model, spec.name, settings)
-        done = prepare_runs(spec, plan, runs_dir, key, resume, strict, save_tables, warn)
+        done = prepare_runs(spec, plan, runs_dir, key, resume, strict, save_tables, warn, save_transitions)
         size = batch or max(4 * jobs, 8)
         if jobs > 1:
             from semiotics.learning.train import process_pool
 
             plan.pool = process_pool(min(jobs, spec.runs))
         try:
-            return _run_batches(spec, arms, plan, done, config, directory, runs_dir, size, save_tables,
-                                progress, key)
+            return _run_batches(spec, arms, plan, done, config, directory, runs_dir, size,
+                                (save_tables, save_transitions), progress, key)
         finally:
             if plan.pool is not None:
                 plan.pool.shutdown(cancel_futures=True)
@@ -246,27 +256,28 @@ def _prepared(model: Model, name: str, overrides: Overrides | None,
 
 
 def open_runs(model: Model, name: str, out: str | Path, *, resume: bool = False, save_tables: bool = False,
-              overrides: Overrides | None = None, force: bool = False,
+              overrides: Overrides | None = None, force: bool = False, save_transitions: bool = False,
               **settings: Any) -> tuple[Path, dict[int, dict[str, np.ndarray]]]:
     """Prepare ``out/NAME/runs/`` as :func:`run_experiment` does; return it and the completed runs
     (with ``resume``). Files saved there with :func:`save_run` are picked up by
     ``run_experiment(..., resume=True)``, which then only computes what is missing."""
     _, spec, config = _prepared(model, name, overrides, settings)
     runs_dir = Path(out) / spec.name / "runs"
-    key = checkpoint_key(config, save_tables)
+    key = checkpoint_key(config, save_tables, save_transitions)
     refuse_other_settings(runs_dir.parent, config, key, force=force, resume=resume)  # before anything is removed
     plan = _cached_plan(model, name, _override_texts(overrides), tuple(sorted(settings.items())))
     # The run files found are verified as run_experiment's are (damaged or foreign ones computed again).
-    return runs_dir, prepare_runs(spec, plan, runs_dir, key, resume, False, save_tables, None)
+    return runs_dir, prepare_runs(spec, plan, runs_dir, key, resume, False, save_tables, None, save_transitions)
 
 
 def check_folder(model: Model, name: str, out: str | Path, *, resume: bool = False, save_tables: bool = False,
-                 overrides: Overrides | None = None, force: bool = False, **settings: Any) -> None:
+                 overrides: Overrides | None = None, force: bool = False, save_transitions: bool = False,
+                 **settings: Any) -> None:
     """Refuse, as :func:`run_experiment` would, to replace results of other settings in ``out/NAME``
     (a sweep checks every cell before it opens any)."""
     _, spec, config = _prepared(model, name, overrides, settings)
-    refuse_other_settings(Path(out) / spec.name, config, checkpoint_key(config, save_tables), force=force,
-                          resume=resume)
+    refuse_other_settings(Path(out) / spec.name, config, checkpoint_key(config, save_tables, save_transitions),
+                          force=force, resume=resume)
 
 
 def _override_texts(overrides: Overrides | None) -> tuple[str, ...]:
@@ -289,21 +300,22 @@ def _cached_plan(model: Model, name: str, overrides: tuple[str, ...], settings: 
 
 
 def run_range(model: Model, name: str, start: int, stop: int, *, overrides: Overrides | None = None,
-              save_tables: bool = False, **settings: Any) -> list[dict[str, np.ndarray]]:
+              save_tables: bool = False, save_transitions: bool = False,
+              **settings: Any) -> list[dict[str, np.ndarray]]:
     """Runs ``start..stop-1`` of one experiment, every arm, in this process.
 
     Each run depends only on the file, the settings and its index, so runs
     computed apart (by processes, by cluster workers, before and after a
     resume) equal those of one :func:`run_experiment`. Returns one dict per
     run, as the checkpoint files hold it (``curve_ARM``, and the tables with
-    ``save_tables``). The plan (observers, mapping, a shared source) is kept
+    ``save_tables``, the transitions' rows with ``save_transitions``). The plan (observers, mapping, a shared source) is kept
     for the next call with the same arguments.
     """
     plan = _cached_plan(model, name, _override_texts(overrides), tuple(sorted(settings.items())))
     if not 0 <= start < stop <= plan.spec.runs:
         raise ConfigurationError(f"runs {start}..{stop - 1} are not runs of experiment '{name}' "
                                  f"(it has {plan.spec.runs})")
-    return plan.batch(start, stop, save_tables)
+    return plan.batch(start, stop, save_tables, save_transitions)
 
 
 def _contiguous_prefix(indexes: list[int]) -> list[int]:
@@ -325,8 +337,9 @@ def _contiguous_prefix(indexes: list[int]) -> list[int]:
 
 def _run_batches(spec: ExperimentSpec | TeamSpec, arms: tuple[str, ...], plan: Any,
                  done: dict[int, dict[str, np.ndarray]], config: dict[str, Any], directory: Path | None,
-                 runs_dir: Path | None, size: int, save_tables: bool,
+                 runs_dir: Path | None, size: int, keep: tuple[bool, bool],
                  progress: Callable[[int, int], None] | None, key: str) -> ExperimentResult:
+    save_tables, save_transitions = keep
     todo = [i for i in range(spec.runs) if i not in done]
     if progress:
         progress(len(done), spec.runs)
@@ -334,7 +347,7 @@ def _run_batches(spec: ExperimentSpec | TeamSpec, arms: tuple[str, ...], plan: A
         start = 0
         while start < len(todo):
             chunk = _contiguous_prefix(todo[start:start + size])
-            results = plan.batch(chunk[0], chunk[-1] + 1, save_tables)
+            results = plan.batch(chunk[0], chunk[-1] + 1, save_tables, save_transitions)
             for i, data in zip(chunk, results, strict=True):
                 done[i] = data
                 if runs_dir is not None:
@@ -348,7 +361,7 @@ def _run_batches(spec: ExperimentSpec | TeamSpec, arms: tuple[str, ...], plan: A
         # Ctrl-C reaches the workers too; or a worker was killed (out of memory, say).
         raise ExperimentInterrupted(spec.name, len(done), spec.runs, directory,
                                     "a worker process ended") from None
-    return finish(spec, arms, plan, done, config, directory, save_tables)
+    return finish(spec, arms, plan, done, config, directory, save_tables, save_transitions)
 
 def run_team_experiment(model: Model, name: str, out: str | Path | None = None, *, runs: int | None = None,
                         steps: int | None = None, seed: int | None = None, **options: Any) -> ExperimentResult:

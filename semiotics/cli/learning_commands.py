@@ -16,6 +16,7 @@ from semiotics.cli.options import (
     overrides_option,
     positive_int,
     quiet_option,
+    save_transitions_option,
     seed_option,
 )
 from semiotics.cli.output import Command, out, table, write_output
@@ -139,6 +140,7 @@ def run_arguments(p: argparse.ArgumentParser, *, replicate: bool = True) -> None
     p.add_argument("--strict", action="store_true", help="with --resume: refuse a damaged or foreign run file instead of computing it again")
     p.add_argument("--force-jobs", action="store_true", help="allow more --jobs than the machine has CPUs")
     p.add_argument("--save-tables", action="store_true", help="also write the final tables to DIR/NAME/tables/")
+    save_transitions_option(p)
     overrides_option(p, "change any setting of any world, learner or experiment block (repeatable), "
                         "e.g. --set learner.greedy.alpha=0.3; recorded in config.json")
     if replicate:
@@ -228,6 +230,9 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigurationError("--replicate pools transfer experiments; "
                                  f"{', '.join(n for n in names if n in teams)} is a team experiment",
                                  None, "name the transfer experiments with -e NAME")
+    if getattr(args, "replicate", None) is not None and args.save_transitions:
+        raise ConfigurationError("--save-transitions does not apply with --replicate", None,
+                                 "record transitions in a run without --replicate")
     specs = check_experiments(model, names, out=args.out, overrides=args.overrides or None, **settings)
     if getattr(args, "replicate", None) is not None:
         return _replicated(model, names, args, settings)
@@ -237,7 +242,8 @@ def _run(args: argparse.Namespace) -> int:
     bars: Any = _Progress(totals, show) if show or args.quiet else ProgressLines(totals, sys.stderr)
     try:
         results = run_experiments(model, specs, out=args.out, progress=bars, jobs=args.jobs, resume=args.resume,
-                                  save_tables=args.save_tables, strict=args.strict, warn=_warn,
+                                  save_tables=args.save_tables, save_transitions=args.save_transitions,
+                                  strict=args.strict, warn=_warn,
                                   overrides=args.overrides or None, force=args.force, **settings)
     except ExperimentInterrupted as err:
         bars.close()

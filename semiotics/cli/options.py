@@ -31,6 +31,7 @@ __all__ = [
     "quiet_option",
     "seed_option",
     "output_option",
+    "save_transitions_option",
 ]
 
 
@@ -126,3 +127,11 @@ def seed_option(p: argparse.ArgumentParser, text: str) -> None:
 def output_option(p: argparse.ArgumentParser, metavar: str, text: str, *, required: bool = False) -> None:
     """``-o/--output FILE``: the one file a command writes."""
     p.add_argument("-o", "--output", metavar=metavar, required=required, help=text)
+
+
+def save_transitions_option(p: argparse.ArgumentParser) -> None:
+    """``--save-transitions``: record every learning arm's transitions and write them beside the tables."""
+    p.add_argument("--save-transitions", action="store_true",
+                   help="also record every learning arm's transitions (state, action, next state, reward, "
+                        "counted per run) and write them to DIR/NAME/transitions/ARM.transitions.npz "
+                        "(read by 'semiotics experience --transitions')")
