@@ -22,9 +22,10 @@ _RULES_ONLY = ("max_rules", "min_support", "sign", "target", "plot")
 
 def _args(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", metavar="FILE", help="the .sign file (with the files it includes)")
-    p.add_argument("form", choices=("facts", "rules"),
+    p.add_argument("form", choices=("facts", "rules", "confirm"),
                    help="facts: value/visits/greedy/state_reads facts of the visited entries; "
-                        "rules: an ordered rule list predicting the greedy action")
+                        "rules: an ordered rule list predicting the greedy action; "
+                        "confirm (with --transitions): each dynamics rule's precision on the recorded steps")
     p.add_argument("--agent", required=True, metavar="AGENT", help="the agent sign")
     p.add_argument("--table", metavar="T.npz", help="a saved table of AGENT")
     p.add_argument("--transitions", metavar="T.transitions.npz",
@@ -33,6 +34,8 @@ def _args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--run", type=natural_int, metavar="K",
                    help="which run of a table with several (default 0); of transitions (default: every run)")
     p.add_argument("--world", metavar="NAME", help="the world of a problem-space agent (default: the file's first)")
+    p.add_argument("--team", action="store_true",
+                   help="with --transitions: the signs' dynamics among teammates (transitions of a team experiment)")
     output_option(p, "OUT.sign", "the .sign file written (default: standard output)")
     rules = p.add_argument_group("rules only")
     rules.add_argument("--max-rules", type=natural_int, metavar="N",
@@ -57,10 +60,16 @@ def _check_form(args: argparse.Namespace) -> None:
     if (args.table is None) == (args.transitions is None):
         raise ConfigurationError("give either --table or --transitions", None,
                                  "--table T.npz for a learned table, --transitions T.transitions.npz for steps")
+    if args.form == "confirm" and args.transitions is None:
+        raise ConfigurationError("confirm checks the signs' dynamics rules on recorded steps: give --transitions")
+    if args.team and args.transitions is None:
+        raise ConfigurationError("--team applies with --transitions only")
     if args.transitions is not None:
         given = [f"--{name.replace('_', '-')}" for name in ("target", "mapping", "actions", "plot")
                  if getattr(args, name) is not None]
-        if args.form == "facts":
+        if args.team and args.form == "facts":
+            given.append("--team")
+        if args.form in ("facts", "confirm"):
             given += [f"--{name.replace('_', '-')}" for name in ("max_rules", "min_support", "sign", "min_precision")
                       if getattr(args, name) is not None]
         if given:
@@ -69,7 +78,7 @@ def _check_form(args: argparse.Namespace) -> None:
             raise ConfigurationError(f"--min-precision must be in (0, 1], not {args.min_precision}")
     elif args.min_precision is not None:
         raise ConfigurationError("--min-precision applies with --transitions only")
-    if args.form == "facts":
+    if args.form in ("facts", "confirm"):
         given = [f"--{name.replace('_', '-')}" for name in (*_RULES_ONLY, "mapping", "actions")
                  if getattr(args, name) is not None]
         if given:
@@ -175,10 +184,16 @@ def _transitions(args: argparse.Namespace) -> int:
     from semiotics.learning.transition_rules import reconcile
     from semiotics.network.dynamics import agent_dynamics
 
+    if args.form == "confirm":
+        dynamics = agent_dynamics(interpretation, args.agent, model.world(args.world) if args.world else None,
+                                  team=args.team)
+        write_output(args.output, _confirmation(dynamics, recorded, label))
+        return 0
     learned = induce_transition_rules(recorded, max_rules=20 if args.max_rules is None else args.max_rules,
                                       min_support=args.min_support,
                                       min_precision=0.99 if args.min_precision is None else args.min_precision)
-    dynamics = agent_dynamics(interpretation, args.agent, model.world(args.world) if args.world else None)
+    dynamics = agent_dynamics(interpretation, args.agent, model.world(args.world) if args.world else None,
+                              team=args.team)
     learned, agreements = reconcile(learned, recorded, dynamics)
     sign = args.sign or f"{recorded.agent}_transitions"
     n_rules = sum(len(x.rules) for x in learned.lists)
@@ -207,6 +222,27 @@ def _transitions(args: argparse.Namespace) -> int:
         if folder is not None:
             out(f"{args.output} includes {Path(args.file).name}: load it with --include-path {folder}\n")
     return 0
+
+
+def _confirmation(dynamics: Any, recorded: Any, label: str) -> str:
+    """The table of ``confirm``: per dynamics rule, the recorded steps it predicted and how many agreed."""
+    from semiotics.network.dynamics import rule_records
+
+    records = rule_records(dynamics, recorded.state, recorded.action, recorded.next, recorded.reward,
+                           recorded.count)
+    rows = [(r.where, str(r.rule.head), "signs" if r.framework else "file", f"{r.steps}", f"{r.agreed}",
+             f"{r.precision:.4f}" if r.steps else "-", f"{r.right}/{r.readings}", f"{r.missed_on_food}")
+            for r in records]
+    silent = sum(1 for r in records if not r.steps)
+    text = (f"dynamics rules of {dynamics.agent} in {dynamics.world.name}"
+            f"{' with teammates' if dynamics.team else ''} on the {recorded.steps} steps of {label}\n")
+    text += table(rows, ("rule", "head", "from", "steps", "agreed", "precision", "readings right", "missed on food"))
+    text += (f"steps: recorded steps in which the rule predicted something ({silent} rules never fired);\n"
+             "agreed: steps in which all it predicted came true; readings right: its predicted readings\n"
+             "(and rewards) that came true; missed on food: missed steps that paid a reward (the eaten food\n"
+             "re-appears on a random empty cell, perhaps in view: with one agent the world draws nothing else);\n"
+             "from: signs, the framework's rules (semiotics/logic/dynamics.sign); file, the agent's own\n")
+    return text
 
 
 def _experience(args: argparse.Namespace) -> int:

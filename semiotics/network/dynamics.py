@@ -22,7 +22,7 @@ import functools
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from typing import TYPE_CHECKING, Any
 
@@ -48,7 +48,7 @@ if TYPE_CHECKING:
     from semiotics.logic.inference import Interpretation, Proof
 
 __all__ = ["Dynamics", "agent_dynamics", "dynamics_rules", "world_facts", "DYNAMICS_NAME", "MAX_OUTCOMES",
-           "check_dynamics",
+           "check_dynamics", "RuleRecord", "rule_records",
            "dynamics_predicates", "CHECK_PAIRS"]
 
 DYNAMICS_NAME = "dynamics.sign"
@@ -388,6 +388,112 @@ def agent_dynamics(interpretation: Interpretation, agent: str, world: WorldSpec 
                                  f"{name} in state {labels(s)}", _position(_first_rule(blame, "reward")))
             column[states] = value
     return Dynamics(agent, spec, team, axes, actions, next_index, reward, rules, combined)
+
+
+@dataclass(frozen=True)
+class RuleRecord:
+    """What one dynamics rule (a ``next`` or ``reward`` head) predicted on experienced steps, and how often it was
+    right: ``steps`` counts the steps in which the rule derived a reading (or the reward), ``agreed`` those of
+    them in which every reading it derived came true; ``readings`` and ``right`` count the derived atoms
+    themselves (the reward is one; a rule such as "a blocked move changes nothing" derives several readings
+    per step). ``missed_on_food`` counts the steps it missed that paid a reward: with one agent the world
+    draws only then (the eaten food re-appears on a random empty cell, perhaps in view), so there alone
+    may a rule of the framework miss."""
+
+    rule: Clause
+    framework: bool
+    steps: int
+    agreed: int
+    readings: int
+    right: int
+    missed_on_food: int
+
+    @property
+    def precision(self) -> float:
+        """``agreed / steps`` (NaN for a rule that never fired on the steps)."""
+        return self.agreed / self.steps if self.steps else math.nan
+
+    @property
+    def where(self) -> str:
+        """The rule's position, ``FILE:LINE:COL``."""
+        at = self.rule.head.position or self.rule.position
+        return f"{at.file}:{at.line}:{at.column}" if at is not None else "?"
+
+
+_HIT = "dynamics_rule_fires"  # the head a rule is evaluated under alone (its relation starts empty)
+
+
+def rule_records(dynamics: Dynamics, state: np.ndarray, action: np.ndarray, next_state: np.ndarray,
+                 reward: np.ndarray, count: np.ndarray) -> tuple[RuleRecord, ...]:
+    """Per ``next``/``reward`` rule of ``dynamics`` (the framework's, then the agent's own, in order), what it
+    predicted on experienced steps and how often it was right.
+
+    The steps are rows: flat ``state`` and ``next_state`` indexes, ``action`` indexes, ``reward`` (0 or 1)
+    and ``count`` (how many steps the row stands for). Each action's pairs are evaluated lifted as
+    :func:`agent_dynamics` does; then each rule's body alone, over that fixpoint, gives the states in
+    which the rule itself fires (a reading derived by two rules counts for both), in bulk, never one
+    proof per pair.
+
+    Examples
+    --------
+    >>> from semiotics import load
+    >>> from semiotics.logic import evaluate
+    >>> d = agent_dynamics(evaluate(load(open("examples/paper.sign").read())), "typeB")
+    >>> s = d.state_index("@,#,0,0,0")   # three steps up, blocked: nothing changed
+    >>> steps = [np.array([v]) for v in (s, d.action_index("up"), s, 0, 3)]
+    >>> [(r.where, r.steps, r.agreed, r.readings) for r in rule_records(d, *steps) if r.steps]
+    [('dynamics.sign:71:1', 3, 3, 15), ('dynamics.sign:73:1', 3, 3, 3), ('dynamics.sign:78:1', 3, 3, 3)]
+    """
+    from semiotics.logic.datalog import compile_program
+
+    model = dynamics.interpretation.require_model()
+    sign = model.agent(dynamics.agent)
+    axes, n = dynamics.axes, dynamics.n_states
+    rows = [np.asarray(x, dtype=np.int64) for x in (state, action, next_state, reward, count)]
+    state, action, next_state, reward, count = rows
+    after = np.stack(np.unravel_index(next_state, dynamics.shape), axis=1) if len(axes) else \
+        np.zeros((len(next_state), 0), dtype=np.int64)
+    sensors = {axis.sensor: k for k, axis in enumerate(axes)}
+    framework = set(_split(dynamics_rules())[1])
+    heads = [r for r in dynamics.rules if r.head.predicate in ("next", "reward")]
+    alone = [replace(r, head=replace(r.head, predicate=_HIT)) for r in heads]
+    programs = [compile_program((r,)) for r in alone]
+    program = compile_program(dynamics.rules)
+    tallies = np.zeros((len(heads), 5), dtype=np.int64)  # steps, agreed, readings, right, missed on food
+    for a, name in enumerate(dynamics.actions.names):
+        mine = action == a
+        if not mine.any():
+            continue
+        s_a, after_a, reward_a, count_a = state[mine], after[mine], reward[mine], count[mine]
+        relations = state_relations(dynamics.interpretation, sign, axes, sign.position)
+        relations["does"] = {(name,): np.ones(n, dtype=bool)}
+        lift_rules(program, dynamics.interpretation, relations, n, dynamics.agent, dynamics.rules)
+        for i, (rule, single) in enumerate(zip(alone, programs, strict=True)):
+            fired = dict(relations)
+            fired[_HIT] = {}
+            lift_rules(single, dynamics.interpretation, fired, n, dynamics.agent, (rule,))
+            hit = np.zeros(len(s_a), dtype=bool)
+            wrong = np.zeros(len(s_a), dtype=bool)
+            for key, states in fired[_HIT].items():
+                fires = states[s_a]
+                if not fires.any():
+                    continue
+                if heads[i].head.predicate == "reward":
+                    right = np.isclose(reward_a, float(key[0])) if key and not isinstance(key[0], str) else \
+                        np.zeros(len(s_a), dtype=bool)
+                else:
+                    k = sensors.get(str(key[0]), -1) if len(key) == 2 else -1
+                    value = str(key[1]) if k >= 0 else None
+                    j = axes[k].alphabet.index(value) if k >= 0 and value in axes[k].alphabet else -1
+                    right = after_a[:, k] == j if j >= 0 else np.zeros(len(s_a), dtype=bool)
+                tallies[i, 2] += int(count_a[fires].sum())
+                tallies[i, 3] += int(count_a[fires & right].sum())
+                hit |= fires
+                wrong |= fires & ~right
+            tallies[i, 0] += int(count_a[hit].sum())
+            tallies[i, 1] += int(count_a[hit & ~wrong].sum())
+            tallies[i, 4] += int(count_a[hit & wrong & (reward_a == 1)].sum())
+    return tuple(RuleRecord(rule, rule in framework, *map(int, t)) for rule, t in zip(heads, tallies, strict=True))
 
 
 def _position(rule: Clause | None) -> Any:
