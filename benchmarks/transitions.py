@@ -2,10 +2,12 @@
 
 Prints, with the machine's load, medians of repeats measured side by side in one run:
 - the compiled engine's env-steps/s for typeA without and with ``record_transitions``
-  (alternating, so a change of load hits both), and their ratio;
+  (alternating, so a change of load hits both), the cost from the two medians, and the
+  median, lowest and highest cost of the pairs (each pair measured back to back: on a
+  loaded machine the pairs' median is the steadier figure);
 - the time to induce transition rules from a 300,000-step typeA run's transitions.
 
-    python benchmarks/transitions.py [--repeats 5] [--steps 300000] [--runs 4]
+    python benchmarks/transitions.py [--repeats 9] [--steps 300000] [--runs 4]
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ def main() -> None:
     from semiotics.worlds.sensing import build_observer
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--steps", type=int, default=300_000)
     parser.add_argument("--runs", type=int, default=4)
     args = parser.parse_args()
@@ -53,6 +55,9 @@ def main() -> None:
     print(f"  engine             {fast / 1e6:7.2f} M env-steps/s")
     print(f"  recording          {slow / 1e6:7.2f} M env-steps/s")
     print(f"  recording costs    {100 * (1 - slow / fast):6.1f} % of the env-steps/s (goal: at most 25 %)")
+    pairs = sorted(100 * (1 - p / r) for p, r in zip(plain, recorded, strict=True))
+    print(f"  per pair           {statistics.median(pairs):6.1f} % median, {pairs[0]:.1f} .. {pairs[-1]:.1f} % "
+          f"over {len(pairs)} back-to-back pairs")
     assert result is not None and result.transitions is not None
     one = result.transitions.of_run(0)
     times = []

@@ -36,7 +36,7 @@ from semiotics.learning.policy import Acting, Policy, best, choose
 from semiotics.worlds.core import Sensing, Worlds, observe, step, step_one
 
 __all__ = ["Tables", "Carry", "Traces", "Sharing", "Record", "no_record", "begin", "advance", "merge", "share",
-           "note", "regrow"]
+           "note", "flush", "regrow", "BLOCK"]
 
 
 class Tables(NamedTuple):
@@ -106,7 +106,9 @@ class Record(NamedTuple):
     when empty, and count; a power-of-two capacity, linear probing) and
     ``used[r, i]`` is its number of distinct keys. Capacity 0: nothing is recorded. The caller keeps every
     table at most three quarters full (:func:`regrow` between chunks of steps), so an
-    insert never fails.
+    insert never fails. The loop holds each step's key in a block of :data:`BLOCK` keys and counts a
+    full block at once (:func:`flush`), and what is left at the end of its chunk, so the tables are
+    complete between chunks.
     """
 
     slots: np.ndarray
@@ -139,6 +141,21 @@ def note(slots: np.ndarray, key: int) -> int:
             break
         at = (at + 1) & mask
     slots[at, 1] += 1
+    return new
+
+
+#: Keys the loop holds before it counts them (:func:`flush`): a block that stays in the first-level cache.
+#: Counting a block in a loop of its own, apart from the step's work, costs a fraction of counting each key
+#: as it comes (measured in ``benchmarks/transitions.py``).
+BLOCK = 1024
+
+
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+def flush(slots: np.ndarray, keys: np.ndarray, n: int) -> int:
+    """Count the first ``n`` keys of a block in one hash table (:func:`note`); return how many were new."""
+    new = 0
+    for x in range(n):
+        new += note(slots, keys[x])
     return new
 
 
@@ -254,6 +271,8 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
         return
     trace = traces.positions.shape[2] > 0
     counting = record.slots.shape[2] > 0
+    block = np.empty((m, BLOCK if counting else 0), dtype=np.int64)  # each agent's keys not yet counted
+    held = np.zeros(m, dtype=np.int64)
     weights = np.empty(acting.moves.shape[1])  # softmax scratch, allocated once
     moves = np.empty(m, dtype=np.int64)
     order = np.empty(m, dtype=np.int64)
@@ -286,14 +305,21 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
                 counts[r, k] += 1
                 traces.food[r, i, t // episode] += reward
                 if counting:
-                    record.used[r, i] += note(record.slots[r, i],
-                                              ((s * n_actions[i] + a) * record.n_states[i] + s2) * 2 + reward)
+                    block[i, held[i]] = ((s * n_actions[i] + a) * record.n_states[i] + s2) * 2 + reward
+                    held[i] += 1
+                    if held[i] == BLOCK:
+                        record.used[r, i] += flush(record.slots[r, i], block[i], BLOCK)
+                        held[i] = 0
                 if trace:
                     traces.positions[r, i, t] = agents[i]
                     traces.rewards[r, i, t] = reward
                 states[i] = s2
                 if policy.sarsa[i]:
                     actions[i] = a2
+        if counting:
+            for i in range(m):
+                record.used[r, i] += flush(record.slots[r, i], block[i], held[i])
+                held[i] = 0
 
 
 @njit(cache=True, _nrt=False)  # type: ignore[call-overload]
@@ -316,6 +342,7 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
     n = acting.n_actions[0]
     moves = acting.moves[0]
     sarsa, alpha, gamma, arrival = policy.sarsa[0], policy.alpha[0], policy.gamma[0], sensing.arrival[0]
+    block = np.empty(BLOCK if counting else 0, dtype=np.int64)  # the keys not yet counted
     for r in range(q.shape[0]):
         grid, free, n_free = worlds.grids[r], worlds.free[r], worlds.n_free[r]
         agent = worlds.agents[r, 0]
@@ -324,6 +351,7 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
         food = traces.food[r, 0]
         slots = record.slots[r, 0]
         new = 0
+        held = 0
         for t in range(first, last):
             if not sarsa:
                 a = choose(q, r, s * n, 0, s, policy, acting, streams, weights)
@@ -340,13 +368,19 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
             counts[r, k] += 1
             food[t // episode] += reward
             if counting:
-                new += note(slots, (k * n_states + s2) * 2 + reward)
+                block[held] = (k * n_states + s2) * 2 + reward
+                held += 1
+                if held == BLOCK:
+                    new += flush(slots, block, BLOCK)
+                    held = 0
             if trace:
                 traces.positions[r, 0, t] = agent
                 traces.rewards[r, 0, t] = reward
             s = s2
             if sarsa:
                 a = a2
+        if counting:
+            new += flush(slots, block, held)
         record.used[r, 0] += new
         worlds.agents[r, 0] = agent
         carry.states[r, 0] = s
