@@ -32,7 +32,7 @@ def records_of(dynamics, t):
     return rule_records(dynamics, t.state, t.action, t.next, t.reward, t.count)
 
 
-@pytest.mark.parametrize("agent", ["typeA", "typeB"])
+@pytest.mark.parametrize("agent", ["typeA", "typeB", "xy"])
 def test_one_agents_rules_miss_only_in_steps_that_paid(agent):
     _, dynamics, t = experience(PAPER, agent, "paper")
     records = records_of(dynamics, t)
@@ -42,10 +42,16 @@ def test_one_agents_rules_miss_only_in_steps_that_paid(agent):
         # The world draws only after a reward (re-created food): every other step agrees exactly.
         assert r.steps - r.agreed == r.missed_on_food, r
         assert 0 <= r.right <= r.readings and r.agreed <= r.steps <= t.steps
-    # Some rule predicts the reward in every step (the signs know the reward of a sensing agent), so the
-    # reward rules' steps add up to all steps, and they are never wrong.
+    # A sensing agent's signs know the reward of every step (one reward rule fires in each, never wrong);
+    # the problem-space agent sees no food: only staying has a known reward, and its position is never missed.
     rewards = [r for r in records if r.rule.head.predicate == "reward"]
-    assert sum(r.steps for r in rewards) == t.steps and all(r.agreed == r.steps for r in rewards)
+    assert all(r.agreed == r.steps for r in rewards)
+    if agent == "xy":
+        stays = int(t.count[t.action == dynamics.action_index("stay")].sum())
+        assert sum(r.steps for r in rewards) == stays
+        assert all(r.agreed == r.steps for r in fired) and max(r.steps for r in fired) == t.steps
+    else:
+        assert sum(r.steps for r in rewards) == t.steps
 
 
 def test_the_counts_cover_the_aggregate_predictions():
