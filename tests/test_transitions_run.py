@@ -157,3 +157,15 @@ def test_the_command_saves_them_and_experience_reads_them(tmp_path, capsys):
     assert "transition(typeB, " in facts.read_text()
     assert main(["run", str(PAPER), "-e", "fig4", "--replicate", "2", "--save-transitions", "-o", str(out)]) == 1
     assert "--save-transitions does not apply with --replicate" in capsys.readouterr().err
+
+
+def test_a_link_where_the_transitions_go_is_refused_before_any_run(model, tmp_path):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (tmp_path / "out" / "fig4").mkdir(parents=True)
+    (tmp_path / "out" / "fig4" / "transitions").symlink_to(elsewhere)
+    calls = []
+    with pytest.raises(ConfigurationError, match="symbolic link"):
+        run_experiment(model, "fig4", out=tmp_path / "out", save_transitions=True,
+                       progress=lambda done, total: calls.append(done), **SMALL)
+    assert calls == [] and list(elsewhere.iterdir()) == []

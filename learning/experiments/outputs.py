@@ -28,7 +28,7 @@ from semiotics.learning.transition_files import save_transitions
 from semiotics.learning.transitions import Transitions, describe, from_run_rows
 from semiotics.model.specs import ExperimentSpec, TeamSpec
 
-__all__ = ["ExperimentResult", "finish", "write_outputs", "curves_csv", "title_of"]
+__all__ = ["ExperimentResult", "finish", "write_outputs", "curves_csv", "title_of", "check_output_folders"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,6 +171,26 @@ def write_outputs(result: ExperimentResult, directory: Path, plan: Any) -> None:
         save_table(directory / "tables" / f"{arm}.npz", q, counts, agent=agent, sensors=obs.sensors,
                    alphabets=tuple(a for _, a in obs.axes), actions=obs.actions.names,
                    extra={"experiment": spec.name, "arm": arm})
+
+
+def check_output_folders(directory: Path, save_tables: bool, save_transitions: bool) -> None:
+    """Refuse, before any run, a ``tables/`` or ``transitions/`` folder to be written that is a symbolic link or
+    a file (:func:`write_outputs` would refuse it after the runs).
+
+    Raises
+    ------
+    ConfigurationError
+        Naming the folder.
+    """
+    from semiotics.errors import ConfigurationError
+
+    for wanted, name in ((save_tables, "tables"), (save_transitions, "transitions")):
+        folder = directory / name
+        if wanted and folder.is_symlink():
+            raise ConfigurationError(f"'{folder}' is a symbolic link; the project never writes through one",
+                                     None, "remove the link (or give another --out)")
+        if wanted and folder.exists() and not folder.is_dir():
+            raise ConfigurationError(f"'{folder}' is not a folder", None, "remove it (or give another --out)")
 
 
 def title_of(result: ExperimentResult) -> str:

@@ -30,7 +30,7 @@ import numpy as np
 from semiotics.errors import ConfigurationError, SemioticsError
 from semiotics.learning.budget import check_budget, check_team_budget
 from semiotics.learning.experiments.checkpoints import lock_folder, prepare_runs, save_run, write_run
-from semiotics.learning.experiments.outputs import ExperimentResult, finish
+from semiotics.learning.experiments.outputs import ExperimentResult, check_output_folders, finish
 from semiotics.learning.experiments.plan import TeamPlan, arm_names, make_plan
 from semiotics.learning.experiments.provenance import (
     checkpoint_key,
@@ -205,6 +205,8 @@ def run_experiment(
         refuse_other_settings(directory, config, key, force=force, resume=resume)
     lock = lock_folder(directory) if directory is not None else None
     try:
+        if directory is not None:
+            check_output_folders(directory, save_tables, save_transitions)
         plan = make_plan(model, spec, jobs, interpretation, batch)
         plan.on_steps = on_steps
         if isinstance(plan, TeamPlan):  # a worker computes a slice of runs as run_range does
