@@ -308,3 +308,40 @@ def test_the_world_model_report_runs_and_the_learned_prior_never_loses_to_the_un
     for agent in ("typeA", "typeB"):
         for steps in ("10,000", "300,000"):
             assert score[(agent, steps, "signs, learned prior")] > score[(agent, steps, "signs, uniform prior")]
+
+
+def test_long_calls_count_full_blocks_as_short_calls_do(monkeypatch):
+    """With a large first capacity one call of the loop takes thousands of steps, so full blocks of
+    keys (engine.BLOCK) are counted inside it; the counts equal those of calls too short to fill a
+    block (every key counted at the end of its call), for one agent and for a team."""
+    import semiotics.learning.train as train_module
+    from semiotics.learning.engine import BLOCK
+    from semiotics.learning.transitions import empty_record
+
+    observer = build_observer(INTERP, "typeB", MODEL.world("paper"))
+    learner = MODEL.learner("greedy")
+    model = load(ROOT / "examples" / "team.sign")
+    interp = evaluate(model)
+    team = [build_observer(interp, a, model.world("paper")) for a in ("typeA", "typeB")]
+    chunk = train_module.CHUNK_ENV_STEPS
+    monkeypatch.setattr(train_module, "CHUNK_ENV_STEPS", BLOCK)  # 2 runs: calls of at most BLOCK // 2 steps
+    short = train(observer, learner, Budget(steps=6 * BLOCK, runs=2), seed=5, record_transitions=True)
+    short_team = train_team(interp, team, [learner] * 2, Budget(steps=6 * BLOCK, runs=2), seed=5,
+                            record_transitions=True)
+    monkeypatch.setattr(train_module, "CHUNK_ENV_STEPS", chunk)
+    calls = []
+    real_advance = train_module.advance
+
+    def counted_advance(*args):
+        calls.append(args[7] - args[6])
+        real_advance(*args)
+
+    monkeypatch.setattr(train_module, "empty_record", lambda runs, n, capacity=1024: empty_record(runs, n, 1 << 16))
+    monkeypatch.setattr(train_module, "advance", counted_advance)
+    long = train(observer, learner, Budget(steps=6 * BLOCK, runs=2), seed=5, record_transitions=True)
+    long_team = train_team(interp, team, [learner] * 2, Budget(steps=6 * BLOCK, runs=2), seed=5,
+                           record_transitions=True)
+    assert max(calls) > 2 * BLOCK  # (full blocks, and a part block at the end of a call)
+    _same(short.transitions, long.transitions)
+    for a, b in zip(short_team.transitions, long_team.transitions, strict=True):
+        _same(a, b)
