@@ -2,9 +2,10 @@
 
 Prints, with the machine's load, medians of repeats measured side by side in one run:
 - the compiled engine's env-steps/s for typeA without and with ``record_transitions``
-  (alternating, so a change of load hits both), the cost from the two medians, and the
-  median, lowest and highest cost of the pairs (each pair measured back to back: on a
-  loaded machine the pairs' median is the steadier figure);
+  (alternating, so a change of load hits both), the cost from the two medians, the
+  median, lowest and highest cost of the pairs (each pair measured back to back), and
+  the cost in CPU time (the process's own, without the waits for a core of a loaded
+  machine);
 - the time to induce transition rules from a 300,000-step typeA run's transitions.
 
     python benchmarks/transitions.py [--repeats 9] [--steps 300000] [--runs 4]
@@ -39,15 +40,17 @@ def main() -> None:
     budget = Budget(steps=args.steps, runs=args.runs)
     train(observer, learner, Budget(steps=1000), seed=0, record_transitions=True)  # compile both paths
     train(observer, learner, Budget(steps=1000), seed=0)
-    plain, recorded = [], []
+    plain, recorded, plain_cpu, recorded_cpu = [], [], [], []
     result = None
     for k in range(args.repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         train(observer, learner, budget, seed=k)
         plain.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
+        plain_cpu.append(time.process_time() - c0)
+        t0, c0 = time.perf_counter(), time.process_time()
         result = train(observer, learner, budget, seed=k, record_transitions=True)
         recorded.append(time.perf_counter() - t0)
+        recorded_cpu.append(time.process_time() - c0)
     env_steps = args.steps * args.runs
     fast, slow = env_steps / statistics.median(plain), env_steps / statistics.median(recorded)
     print(f"load (1, 5, 15 min): {' '.join(f'{x:.2f}' for x in os.getloadavg())}, cores {os.cpu_count()}")
@@ -58,6 +61,11 @@ def main() -> None:
     pairs = sorted(100 * (1 - p / r) for p, r in zip(plain, recorded, strict=True))
     print(f"  per pair           {statistics.median(pairs):6.1f} % median, {pairs[0]:.1f} .. {pairs[-1]:.1f} % "
           f"over {len(pairs)} back-to-back pairs")
+    # CPU time: the time this process ran, not the time it waited for a core (a loaded machine's wall
+    # clock counts the waits of both arms alike only on average).
+    cpu = 100 * (1 - statistics.median(plain_cpu) / statistics.median(recorded_cpu))
+    print(f"  in CPU time        {cpu:6.1f} % ({env_steps / statistics.median(plain_cpu) / 1e6:.2f} and "
+          f"{env_steps / statistics.median(recorded_cpu) / 1e6:.2f} M env-steps per CPU second)")
     assert result is not None and result.transitions is not None
     one = result.transitions.of_run(0)
     times = []
