@@ -32,6 +32,7 @@ __all__ = [
     "seed_option",
     "output_option",
     "plan_task_options",
+    "save_transitions_option",
 ]
 
 
@@ -156,3 +157,11 @@ def plan_task_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--unknown", choices=("omit", "any"), default="omit",
                    help="a step with an unknown reading: omit it in that state (plans certain under the "
                         "model), or let it lead to every state the readings allow (default: omit)")
+
+
+def save_transitions_option(p: argparse.ArgumentParser) -> None:
+    """``--save-transitions``: record every learning arm's transitions and write them beside the tables."""
+    p.add_argument("--save-transitions", action="store_true",
+                   help="also record every learning arm's transitions (state, action, next state, reward, "
+                        "counted per run) and write them to DIR/NAME/transitions/ARM.transitions.npz "
+                        "(read by 'semiotics experience --transitions')")
