@@ -250,7 +250,8 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
     q, counts, base = tables.q, tables.counts, tables.base
     m = acting.n_actions.shape[0]
     if m == 1:
-        _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record)
+        _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record,
+                     np.empty(acting.moves.shape[1]))
         return
     trace = traces.positions.shape[2] > 0
     counting = record.slots.shape[2] > 0
@@ -303,15 +304,15 @@ def share(tables: Tables, acting: Acting, sharing: Sharing) -> None:
         merge(tables, acting, sharing, r)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, policy: Policy,
-                 carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record) -> None:
+                 carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record,
+                 weights: np.ndarray) -> None:
     """:func:`advance` for a world of one agent: the settings read once, the step of one agent."""
     q, counts = tables.q, tables.counts
     trace = traces.positions.shape[2] > 0
     counting = record.slots.shape[2] > 0
     n_states = record.n_states[0]
-    weights = np.empty(acting.moves.shape[1])
     streams = worlds.streams
     n = acting.n_actions[0]
     moves = acting.moves[0]
@@ -324,6 +325,7 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
         food = traces.food[r, 0]
         slots = record.slots[r, 0]
         new = 0
+        episode_at, left = first // episode, episode - first % episode  # (no division per step)
         for t in range(first, last):
             if not sarsa:
                 a = choose(q, r, s * n, 0, s, policy, acting, streams, weights)
@@ -338,7 +340,11 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
             k = s * n + a
             q[r, k] += alpha * ((reward + gamma * value) - q[r, k])
             counts[r, k] += 1
-            food[t // episode] += reward
+            food[episode_at] += reward
+            left -= 1
+            if left == 0:
+                episode_at += 1
+                left = episode
             if counting:
                 new += note(slots, (k * n_states + s2) * 2 + reward)
             if trace:

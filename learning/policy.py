@@ -187,7 +187,7 @@ def _softmax(q: np.ndarray, r: int, row: int, n: int, i: int, s: int, temperatur
     return last
 
 
-@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+@njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
 def choose(q: np.ndarray, r: int, row: int, i: int, s: int, policy: Policy, acting: Acting,
            streams: np.ndarray, weights: np.ndarray) -> int:
     """Agent i's action in its state s, whose row of Q starts at ``q[r, row]``,
@@ -221,12 +221,21 @@ def choose(q: np.ndarray, r: int, row: int, i: int, s: int, policy: Policy, acti
     return _softmax(q, r, row, n, i, s, temperature, acting, False, streams, weights)
 
 
-@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
-def best(q: np.ndarray, r: int, row: int, i: int, s: int, acting: Acting) -> float:
-    """The max of agent i's Q(s, .) over its permitted actions: the Q-learning backup."""
+@njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
+def _best(q: np.ndarray, r: int, row: int, n: int, i: int, s: int, acting: Acting, masked: bool) -> float:
     value = -math.inf
-    masked = acting.masked[i]
-    for b in range(acting.n_actions[i]):
+    for b in range(n):
         if _permitted(acting, masked, i, s, b) and q[r, row + b] > value:
             value = q[r, row + b]
     return value
+
+
+@njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
+def best(q: np.ndarray, r: int, row: int, i: int, s: int, acting: Acting) -> float:
+    """The max of agent i's Q(s, .) over its permitted actions: the Q-learning backup."""
+    n = acting.n_actions[i]
+    if acting.masked[i]:
+        return _best(q, r, row, n, i, s, acting, True)
+    if n == 5:
+        return _best(q, r, row, 5, i, s, acting, False)
+    return _best(q, r, row, n, i, s, acting, False)

@@ -82,12 +82,21 @@ class Worlds(NamedTuple):
 class Sensing(NamedTuple):
     """How each agent's state index is read off the grid
     (:class:`~semiotics.worlds.sensing.Observer`), packed by
-    :func:`pack_sensing`: row i is agent i's (sensors beyond ``n_sensors[i]`` unused)."""
+    :func:`pack_sensing` for the compiled loop: agent i's index is
+    ``constant[i] + sum_k values[i, k, grid[cell + offsets[i, k]]]`` over its
+    first ``n_sensors[i]`` sensors.
 
-    offsets: np.ndarray  # (M, K) flat offset of each sensor's cell
-    lookup: np.ndarray  # (M, K, codes) reading index of a code, per sensor
-    strides: np.ndarray  # (M, K) C-order strides of the state index
-    n_sensors: np.ndarray  # (M,)
+    Each sensor's reading comes already multiplied by its stride (``values``),
+    and a sensor that reads the same whatever the cell holds (the centre,
+    which shows the agent) is folded into ``constant``: the observation of
+    typeA is then 8 table reads and adds, not 9 reads, 9 lookups and 9
+    multiplications (see the performance page).
+    """
+
+    offsets: np.ndarray  # (M, K) flat offset of each varying sensor's cell
+    values: np.ndarray  # (M, K, codes) reading index of a code times the sensor's stride
+    n_sensors: np.ndarray  # (M,) varying sensors
+    constant: np.ndarray  # (M,) the constant sensors' part of the index
     coordinates: np.ndarray  # (M,) bool: a problem-space agent, whose index is x * height + y
     arrival: np.ndarray  # (M,) added to the index at a step that arrives on food
     padded_width: int
@@ -116,19 +125,35 @@ def world_arrays(worlds: Sequence[Generated], states: np.ndarray) -> Worlds:
 
 def pack_sensing(observers: Sequence[Observer]) -> Sensing:
     """Pack the observers of the agents of one world (on one layout:
-    :func:`~semiotics.worlds.sensing.common_layout`)."""
+    :func:`~semiotics.worlds.sensing.common_layout`).
+
+    Examples
+    --------
+    >>> from semiotics import load
+    >>> from semiotics.logic import evaluate
+    >>> model = load("examples/paper.sign")
+    >>> typeA = build_observer(evaluate(model), "typeA", model.world("paper"))
+    >>> sensing = pack_sensing([typeA])
+    >>> int(sensing.n_sensors[0]), len(typeA.offsets)  # the centre always reads the agent
+    (8, 9)
+    """
     m = len(observers)
-    k = max(1, max(len(o.offsets) for o in observers))
-    offsets = np.zeros((m, k), dtype=np.int64)
-    lookup = np.zeros((m, k, N_CODES), dtype=np.int64)
-    strides = np.zeros((m, k), dtype=np.int64)
-    for i, o in enumerate(observers):
-        n = len(o.offsets)
-        offsets[i, :n] = o.offsets
-        lookup[i, :n] = np.maximum(o.lookup, 0)  # -1 only for codes the world never shows (checked)
-        strides[i, :n] = o.strides[:n]  # (a problem-space agent has no sensors: its index is x * height + y)
+    varying: list[list[int]] = []
+    for o in observers:
+        rows = np.maximum(o.lookup, 0)  # -1 only for codes the world never shows (checked)
+        varying.append([k for k in range(len(o.offsets)) if (rows[k] != rows[k, 0]).any()])
+    width = max(1, max(len(v) for v in varying))
+    offsets = np.zeros((m, width), dtype=np.int64)
+    values = np.zeros((m, width, N_CODES), dtype=np.int64)
+    constant = np.zeros(m, dtype=np.int64)
+    for i, (o, ks) in enumerate(zip(observers, varying, strict=True)):
+        rows = np.maximum(o.lookup, 0) * o.strides[:len(o.offsets), None]
+        # (a problem-space agent has no sensors: its index is x * height + y)
+        constant[i] = sum(int(rows[k, 0]) for k in range(len(o.offsets)) if k not in ks)
+        offsets[i, :len(ks)] = o.offsets[ks]
+        values[i, :len(ks)] = rows[ks]
     layout = observers[0].layout
-    return Sensing(offsets, lookup, strides, np.array([len(o.offsets) for o in observers], dtype=np.int64),
+    return Sensing(offsets, values, np.array([len(v) for v in varying], dtype=np.int64), constant,
                    np.array([o.coordinates for o in observers], dtype=np.bool_),
                    np.array([o.arrival_bonus for o in observers], dtype=np.int64),
                    layout.padded_width, layout.margin, layout.height)

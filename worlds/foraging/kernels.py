@@ -43,7 +43,7 @@ _S11 = np.uint64(11)
 _TO_UNIT = 1.0 / 9007199254740992.0  # 2**-53
 
 
-@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+@njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
 def draw(streams: np.ndarray, r: int) -> float:
     """The next number in [0, 1) of run ``r``'s splitmix64 stream (53 bits)."""
     s = streams[r] + _GOLDEN
@@ -54,15 +54,15 @@ def draw(streams: np.ndarray, r: int) -> float:
     return float(z >> _S11) * _TO_UNIT
 
 
-@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+@njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
 def observe(grid: np.ndarray, cell: int, sensing: Any, i: int) -> int:
     """The state index of agent ``i`` at ``cell`` (its arrival bonus excluded)."""
     if sensing.coordinates[i]:
         pw = sensing.padded_width
         return (cell % pw - sensing.margin) * sensing.height + (cell // pw - sensing.margin)
-    s = 0
+    s = sensing.constant[i]
     for k in range(sensing.n_sensors[i]):
-        s += sensing.lookup[i, k, grid[cell + sensing.offsets[i, k]]] * sensing.strides[i, k]
+        s += sensing.values[i, k, grid[cell + sensing.offsets[i, k]]]
     return s
 
 
@@ -113,7 +113,7 @@ def step(grid: np.ndarray, free: np.ndarray, n_free: int, agents: np.ndarray, mo
                     break
 
 
-@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+@njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
 def step_one(grid: np.ndarray, free: np.ndarray, n_free: int, agent: int, move: int, streams: np.ndarray,
              r: int) -> tuple[int, int]:
     """:func:`step` for a world of one agent (no order to draw): move the agent
