@@ -243,28 +243,39 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
             carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record) -> None:
     """Run steps ``first`` .. ``last - 1`` of every run, in place (call :func:`begin` once before).
 
-    A share point falls between two calls (:func:`share`). One agent takes
-    the same loop without the order of moves (:func:`_advance_one`, the
-    benchmark's fast path; the same kernels and draws).
+    A share point falls between two calls (:func:`share`). This function
+    only allocates the loop's scratch arrays: the loop itself
+    (:func:`_advance_many`) is compiled without numba's reference counting,
+    which would otherwise cost atomic increments and decrements at every call
+    of a kernel. One agent takes the same loop without the order of moves
+    (:func:`_advance_one`, the benchmark's fast path; the same kernels and
+    draws).
     """
+    m = acting.n_actions.shape[0]
+    weights = np.empty(acting.moves.shape[1])  # softmax scratch
+    if m == 1:
+        _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record, weights)
+    else:
+        _advance_many(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record, weights,
+                      np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64))
+
+
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+def _advance_many(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, policy: Policy,
+                  carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record,
+                  weights: np.ndarray, moves: np.ndarray, order: np.ndarray, rewards: np.ndarray) -> None:
+    """:func:`advance` for M >= 2 agents (scratch: ``moves``, ``order``, ``rewards`` (M,))."""
     q, counts, base = tables.q, tables.counts, tables.base
     m = acting.n_actions.shape[0]
-    if m == 1:
-        _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record,
-                     np.empty(acting.moves.shape[1]))
-        return
     trace = traces.positions.shape[2] > 0
     counting = record.slots.shape[2] > 0
-    weights = np.empty(acting.moves.shape[1])  # softmax scratch, allocated once
-    moves = np.empty(m, dtype=np.int64)
-    order = np.empty(m, dtype=np.int64)
-    rewards = np.empty(m, dtype=np.int64)
     streams = worlds.streams
     n_actions = acting.n_actions
     for r in range(q.shape[0]):
         grid, free, n_free = worlds.grids[r], worlds.free[r], worlds.n_free[r]
         agents = worlds.agents[r]
         states, actions = carry.states[r], carry.actions[r]
+        episode_at, left = first // episode, episode - first % episode  # (no division per step)
         for t in range(first, last):
             for i in range(m):
                 if not policy.sarsa[i]:
@@ -285,7 +296,7 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
                 k = base[i] + s * n_actions[i] + a
                 q[r, k] += policy.alpha[i] * ((reward + policy.gamma[i] * value) - q[r, k])
                 counts[r, k] += 1
-                traces.food[r, i, t // episode] += reward
+                traces.food[r, i, episode_at] += reward
                 if counting:
                     record.used[r, i] += note(record.slots[r, i],
                                               ((s * n_actions[i] + a) * record.n_states[i] + s2) * 2 + reward)
@@ -295,6 +306,10 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
                 states[i] = s2
                 if policy.sarsa[i]:
                     actions[i] = a2
+            left -= 1
+            if left == 0:
+                episode_at += 1
+                left = episode
 
 
 @njit(cache=True, _nrt=False)  # type: ignore[call-overload]

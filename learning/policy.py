@@ -173,7 +173,12 @@ def _softmax(q: np.ndarray, r: int, row: int, n: int, i: int, s: int, temperatur
             top = q[r, row + a]
     total = 0.0
     for a in range(n):
-        weights[a] = math.exp((q[r, row + a] - top) / temperature) if _permitted(acting, masked, i, s, a) else 0.0
+        if not _permitted(acting, masked, i, s, a):
+            weights[a] = 0.0
+        elif q[r, row + a] == top:
+            weights[a] = 1.0  # (exp(0.0), exactly: one exp fewer per step)
+        else:
+            weights[a] = math.exp((q[r, row + a] - top) / temperature)
         total += weights[a]
     u = draw(streams, r) * total
     acc = 0.0
