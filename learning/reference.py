@@ -40,26 +40,26 @@ __all__ = ["Trace", "TeamTrace", "run_reference", "run_team_reference", "share"]
 
 
 @dataclass
-class TeamTrace:
-    """What one reference run did: per agent, cells and rewards per step, food per episode."""
-
-    positions: list[list[int]]
-    rewards: list[list[int]]
-    food: np.ndarray  # (M, episodes)
-
-
-@dataclass
 class Trace:
-    """What one reference run of one agent did, step by step."""
+    """What one reference run did: per agent, its cells and rewards at every
+    step (a list each) and its food per episode (a row of ``food``).
 
-    positions: list[int]
-    rewards: list[int]
-    food: np.ndarray  # food per episode
+    :func:`run_team_reference` gives every agent's (``food`` (M, episodes));
+    :func:`run_reference`, of one agent, that agent's own lists and row.
+    """
+
+    positions: list
+    rewards: list
+    food: np.ndarray
+
+
+#: The name of a team's trace in earlier releases: the same class.
+TeamTrace = Trace
 
 
 def run_team_reference(world: World, observers: Sequence[Observer], learners: Sequence[LearnerSpec],
                        q: Sequence[np.ndarray], counts: Sequence[np.ndarray], steps: int, episode: int,
-                       transitions: Sequence[dict[tuple[int, int, int, int], int]] | None = None) -> TeamTrace:
+                       transitions: Sequence[dict[tuple[int, int, int, int], int]] | None = None) -> Trace:
     """Learn for ``steps`` steps, updating each agent's ``q[i]`` and ``counts[i]``
     ((n_states_i, n_actions_i)) in place; with ``transitions`` (a dict per
     agent), also count each agent's (state, action, next state, reward) there."""
@@ -98,12 +98,13 @@ def run_team_reference(world: World, observers: Sequence[Observer], learners: Se
             s[i] = s2
             if sarsa[i]:
                 a[i] = a2
-    return TeamTrace(positions, rewards, food)
+    return Trace(positions, rewards, food)
 
 
 def run_reference(world: World, observer: Observer, learner: LearnerSpec, q: np.ndarray, counts: np.ndarray,
                   steps: int, episode: int, transitions: dict[tuple[int, int, int, int], int] | None = None) -> Trace:
-    """:func:`run_team_reference` for a world of one agent (``q`` and ``counts`` (n_states, n_actions))."""
+    """:func:`run_team_reference` for a world of one agent (``q`` and ``counts`` (n_states, n_actions)),
+    its trace that agent's (the name kept for one agent's callers)."""
     trace = run_team_reference(world, [observer], [learner], [q], [counts], steps, episode,
                                None if transitions is None else [transitions])
     return Trace(trace.positions[0], trace.rewards[0], trace.food[0])

@@ -166,12 +166,9 @@ def _init_table(init: InitSpec, n_states: int, n_actions: int, rng: np.random.Ge
 
 def initial_tables(learner: LearnerSpec, n_states: int, n_actions: int,
                    seeds: list[np.random.SeedSequence]) -> np.ndarray:
-    """The learner's initial table for each run, shape (runs, n_states, n_actions)."""
-    if not seeds:
-        return np.zeros((0, n_states, n_actions))
-    # child(), not spawn(): the same seeds must always give the same tables.
-    return np.stack([_init_table(learner.init, n_states, n_actions, np.random.default_rng(child(s, 0)))
-                     for s in seeds])
+    """One agent's initial table for each run, shape (runs, n_states, n_actions):
+    :func:`initial_team_tables` for a team of one (the name kept for one agent's callers)."""
+    return _initial([(n_states, n_actions)], [learner], seeds).reshape(len(seeds), n_states, n_actions)
 
 
 def table_bases(observers: Sequence[Observer]) -> tuple[np.ndarray, int]:
@@ -190,15 +187,21 @@ def unpack(row: np.ndarray, observers: Sequence[Observer]) -> list[np.ndarray]:
 def initial_team_tables(observers: Sequence[Observer], learners: Sequence[LearnerSpec],
                         seeds: Sequence[np.random.SeedSequence]) -> np.ndarray:
     """Each run's packed initial tables (runs, total): run r's generator, from
-    child 0 of its seed, draws agent 0's table, then agent 1's, ... (with one
-    agent, :func:`initial_tables` exactly)."""
-    bases, total = table_bases(observers)
-    q = np.zeros((len(seeds), total))
+    child 0 of its seed, draws agent 0's table, then agent 1's, ... (one agent: :func:`initial_tables`)."""
+    return _initial([(o.n_states, len(o.actions)) for o in observers], learners, seeds)
+
+
+def _initial(sizes: Sequence[tuple[int, int]], learners: Sequence[LearnerSpec],
+             seeds: Sequence[np.random.SeedSequence]) -> np.ndarray:
+    """The packed initial tables of agents of ``sizes`` (states, actions), (runs, total)."""
+    q = np.zeros((len(seeds), sum(n * a for n, a in sizes)))
     for r, seed in enumerate(seeds):
+        # child(), not spawn(): the same seeds must always give the same tables.
         rng = np.random.default_rng(child(seed, 0))
-        for i, (o, learner) in enumerate(zip(observers, learners, strict=True)):
-            size = o.n_states * len(o.actions)
-            q[r, bases[i]:bases[i] + size] = _init_table(learner.init, o.n_states, len(o.actions), rng).ravel()
+        at = 0
+        for (n_states, n_actions), learner in zip(sizes, learners, strict=True):
+            q[r, at:at + n_states * n_actions] = _init_table(learner.init, n_states, n_actions, rng).ravel()
+            at += n_states * n_actions
     return q
 
 
@@ -208,29 +211,48 @@ def _stream_seed(seed: np.random.SeedSequence) -> int:
 
 @dataclass(frozen=True, eq=False)
 class Setup:
-    """Everything the engine needs for a batch of runs of one agent."""
+    """A prepared batch of runs of M >= 1 agents (one agent is a team of one):
+    each run's generated world and its stream state after the generation."""
 
-    observer: Observer
-    learner: LearnerSpec
+    observers: tuple[Observer, ...]
+    learners: tuple[LearnerSpec, ...]
     worlds: list[Generated]
     states: np.ndarray  # uint64 stream state of each run after world generation
 
+    @property
+    def observer(self) -> Observer:
+        """The first agent's observer (the only one of a batch of one agent)."""
+        return self.observers[0]
 
-def prepare_team(observers: Sequence[Observer], seeds: Sequence[np.random.SeedSequence]
-                 ) -> tuple[list[Generated], np.ndarray]:
-    """Each run's world, generated from its stream, and the stream states after generation."""
+    @property
+    def learner(self) -> LearnerSpec:
+        """The first agent's learner."""
+        return self.learners[0]
+
+    def part(self, a: int, b: int) -> Setup:
+        """Runs ``a`` .. ``b - 1`` of the batch."""
+        return Setup(self.observers, self.learners, self.worlds[a:b], self.states[a:b])
+
+
+def prepare_runs(observer: Observer | Sequence[Observer], learner: LearnerSpec | Sequence[LearnerSpec],
+                 seeds: Sequence[np.random.SeedSequence]) -> Setup:
+    """Generate each run's world from its stream, in the run's order of draws
+    (one agent, or sequences of the agents' observers and learners)."""
+    observers = (observer,) if isinstance(observer, Observer) else tuple(observer)
+    learners = (learner,) if isinstance(learner, LearnerSpec) else tuple(learner)
     worlds, states = [], []
     for seed in seeds:
         stream = PyStream(_stream_seed(seed))
         worlds.append(reset(observers[0].layout, stream, len(observers)))
         states.append(stream.state)
-    return worlds, np.array(states, dtype=np.uint64)
+    return Setup(observers, learners, worlds, np.array(states, dtype=np.uint64))
 
 
-def prepare_runs(observer: Observer, learner: LearnerSpec, seeds: list[np.random.SeedSequence]) -> Setup:
-    """Generate each run's world from its stream, in the run's order of draws."""
-    worlds, states = prepare_team([observer], seeds)
-    return Setup(observer, learner, worlds, states)
+def prepare_team(observers: Sequence[Observer], seeds: Sequence[np.random.SeedSequence]
+                 ) -> tuple[list[Generated], np.ndarray]:
+    """:func:`prepare_runs`'s worlds and stream states (the name kept for the team's callers)."""
+    setup = prepare_runs(observers, (), seeds)
+    return setup.worlds, setup.states
 
 
 #: Agent-steps per chunk of the compiled loop (all runs together): small enough
@@ -289,7 +311,8 @@ def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, epis
                record: bool = False, on_chunk: Callable[[int], None] | None = None,
                transitions: list[Record] | None = None) -> dict[str, np.ndarray]:
     """Run the compiled loop on a prepared batch of one agent (``q`` and
-    ``counts``, (runs, n_states, n_actions), updated in place).
+    ``counts``, (runs, n_states, n_actions), updated in place): :func:`run_team_engine`
+    for a team of one, its arrays reshaped (the name kept for one agent's callers).
 
     Returns, by name, the arrays the engine filled: ``food`` (runs, episodes),
     and with ``record`` the ``positions`` and ``rewards`` of every step, and the
@@ -298,7 +321,7 @@ def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, epis
     runs = len(setup.worlds)
     worlds = world_arrays(setup.worlds, setup.states)
     flat_q, flat_counts = q.reshape(runs, -1), counts.reshape(runs, -1)
-    traces = run_team_engine([setup.observer], [setup.learner], worlds, flat_q, flat_counts, steps, episode,
+    traces = run_team_engine(setup.observers, setup.learners, worlds, flat_q, flat_counts, steps, episode,
                              record, on_chunk=on_chunk, transitions=transitions)
     if not np.shares_memory(flat_q, q):  # (a table that was not contiguous)
         q[...] = flat_q.reshape(q.shape)
@@ -440,8 +463,7 @@ def train(
         if progress:
             progress(runs)
     else:
-        payloads = [(Setup(observer, learner, setup.worlds[a:b], setup.states[a:b]), q[a:b].copy(), steps, episode,
-                     bool(record_transitions)) for a, b in chunks]
+        payloads = [(setup.part(a, b), q[a:b].copy(), steps, episode, bool(record_transitions)) for a, b in chunks]
         done = 0
         parts: list[Transitions] = []
         pool = executor or worker_pool(len(chunks), _context())
@@ -637,9 +659,9 @@ def train_team(interpretation, observers: Sequence[Observer], learners: Sequence
         raise ConfigurationError(f"{len(seeds)} seeds for {budget.runs} runs")
     q = initial_team_tables(team, learners, seeds)
     counts = np.zeros(q.shape, dtype=np.int64)
-    generated, states = prepare_team(team, seeds)
+    setup = prepare_runs(team, learners, seeds)
     records: list[Record] | None = [] if record_transitions else None
-    traces = run_team_engine(team, learners, world_arrays(generated, states), q, counts, budget.steps,
+    traces = run_team_engine(team, learners, world_arrays(setup.worlds, setup.states), q, counts, budget.steps,
                              budget.episode, sharing=sharing, transitions=records)
     qs = tuple(np.stack([unpack(q[r], team)[i] for r in range(budget.runs)]) for i in range(len(team)))
     cs = tuple(np.stack([unpack(counts[r], team)[i] for r in range(budget.runs)]) for i in range(len(team)))
