@@ -108,6 +108,159 @@ def team_speeds(args: argparse.Namespace) -> None:
         print(f"{label:34} {args.runs * args.steps * n / statistics.median(times) / 1e6:>20.2f}")
 
 
+def _profile_kernels():  # compiled on first use only: the other modes need none of it
+    from numba import njit
+
+    from semiotics.learning.policy import best, choose
+    from semiotics.worlds.core import draw, observe, step_one
+
+    @njit(cache=False, _nrt=False)
+    def draws(streams, n):
+        acc = 0.0
+        for _ in range(n):
+            acc += draw(streams, 0)
+        return acc
+
+    @njit(cache=False, _nrt=False)
+    def observes(grid, cells, sensing):
+        acc = 0
+        for c in cells:
+            acc += observe(grid, c, sensing, 0)
+        return acc
+
+    @njit(cache=False, _nrt=False)
+    def chooses(q, states, n, policy, acting, streams, weights):
+        acc = 0
+        for s in states:
+            acc += choose(q, 0, s * n, 0, s, policy, acting, streams, weights)
+        return acc
+
+    @njit(cache=False, _nrt=False)
+    def bests(q, states, n, acting):
+        acc = 0.0
+        for s in states:
+            acc += best(q, 0, s * n, 0, s, acting)
+        return acc
+
+    @njit(cache=False, _nrt=False)
+    def updates(q, counts, keys, values, with_counts):
+        for t in range(keys.shape[0]):
+            k = keys[t]
+            q[0, k] += 0.1 * ((values[t] + 0.9 * q[0, k]) - q[0, k])
+            if with_counts:
+                counts[0, k] += 1
+
+    @njit(cache=False, _nrt=False)
+    def steps_one(grid, free, n_free, agent, moves, streams):
+        reward = 0
+        for mv in moves:
+            agent, got = step_one(grid, free, n_free, agent, mv, streams, 0)
+            reward += got
+        return reward
+
+    @njit(cache=False, _nrt=False)
+    def bins(food, n, episode, divide):
+        at, left = 0, episode
+        for t in range(n):
+            if divide:
+                food[t // episode] += t & 1
+            else:
+                food[at] += t & 1
+                left -= 1
+                if left == 0:
+                    at += 1
+                    left = episode
+
+    return draws, observes, chooses, bests, updates, steps_one, bins
+
+
+def profile(args: argparse.Namespace) -> None:
+    """Where the time of one step of typeA goes: each part of the compiled loop
+    timed alone in a micro-kernel, ns per call (median of ``args.repeats``)."""
+    import numpy as np
+
+    from semiotics import load
+    from semiotics.learning.engine import Carry, Tables, Traces, advance, begin, no_record
+    from semiotics.learning.policy import acting_arrays, policy_arrays
+    from semiotics.learning.train import Budget, initial_tables, prepare_runs, train
+    from semiotics.logic import evaluate
+    from semiotics.worlds.core import pack_sensing, world_arrays
+    from semiotics.worlds.sensing import build_observer
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import tight_loop
+
+    draws, observes, chooses, bests, updates, steps_one, bins = _profile_kernels()
+    model = load(ROOT / "examples" / "paper.sign")
+    interp = evaluate(model)
+    obs = build_observer(interp, "typeA", model.world("paper"))
+    n = args.steps
+    rng = np.random.default_rng(0)
+    setup = prepare_runs(obs, model.learner("greedy"), [np.random.SeedSequence(1)])
+    worlds = world_arrays(setup.worlds, setup.states)
+    grid, free, n_free = worlds.grids[0], worlds.free[0], int(worlds.n_free[0])
+    sensing, acting = pack_sensing([obs]), acting_arrays([obs])
+    masked = acting._replace(masked=np.ones(1, dtype=np.bool_), allowed=np.ones(obs.n_states * 5, dtype=np.bool_),
+                             n_allowed=np.full(obs.n_states, 5, dtype=np.int64))
+    greedy, boltz = policy_arrays([model.learner("greedy")]), policy_arrays([model.learner("boltz")])
+    q = initial_tables(model.learner("greedy"), obs.n_states, 5, [np.random.SeedSequence(2)]).reshape(1, -1)
+    counts = np.zeros(q.shape, dtype=np.int64)
+    states = rng.integers(0, obs.n_states, n)
+    cells = free[rng.integers(0, n_free, n)]
+    keys = rng.integers(0, q.shape[1], n)
+    values = rng.integers(0, 2, n).astype(np.float64)
+    moves = acting.moves[0][rng.integers(0, 5, n)]
+    weights = np.empty(5)
+    streams = np.array([7], dtype=np.uint64)
+    food = np.zeros(n // 1000 + 1, dtype=np.int64)
+    parts = {
+        "random stream (one draw)": lambda: draws(streams, n),
+        "observation (8 sensors)": lambda: observes(grid, cells, sensing),
+        "choice, argmax, no mask": lambda: chooses(q, states, 5, greedy, acting, streams, weights),
+        "choice, argmax, with a mask": lambda: chooses(q, states, 5, greedy, masked, streams, weights),
+        "choice, softmax, no mask": lambda: chooses(q, states, 5, boltz, acting, streams, weights),
+        "max backup": lambda: bests(q, states, 5, acting),
+        "update, Q only": lambda: updates(q, counts, keys, values, False),
+        "update, Q and visit count": lambda: updates(q, counts, keys, values, True),
+        "world step (one agent)": lambda: steps_one(grid.copy(), free, n_free, int(worlds.agents[0, 0]), moves,
+                                                    streams),
+        "episode bin, a division per step": lambda: bins(food, n, 1000, True),
+        "episode bin, counted down": lambda: bins(food, n, 1000, False),
+    }
+
+    def timed(run) -> float:
+        run()  # compile
+        times = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            run()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times) / n * 1e9
+
+    print(f"micro-kernels of typeA's step ({n:,} calls each, median of {args.repeats}; "
+          f"load average {os.getloadavg()[0]:.2f} at the start)")
+    print(f"{'part':36} {'ns per call':>12}")
+    for name, run in parts.items():
+        print(f"{name:36} {timed(run):>12.2f}")
+    # A call of the compiled loop with no steps: the cost of a chunk boundary.
+    tables = Tables(q.copy(), counts.copy(), np.zeros(1, dtype=np.int64))
+    carry = Carry(np.zeros((1, 1), dtype=np.int64), np.zeros((1, 1), dtype=np.int64))
+    traces = Traces(np.zeros((1, 1, 1), dtype=np.int64), np.zeros((1, 1, 0), dtype=np.int64),
+                    np.zeros((1, 1, 0), dtype=np.int64))
+    begin(tables, worlds, sensing, greedy, acting, carry)
+    chunk = timed(lambda: [advance(tables, worlds, sensing, acting, greedy, carry, 0, 0, 1000, traces,
+                                   no_record(1, 1)) for _ in range(1000)]) * n / 1000
+    print(f"{'a chunk boundary (a call, no steps)':36} {chunk:>12.0f}")
+    learner = model.learner("greedy")
+    train(obs, learner, Budget(1000, 1), seed=0)
+    whole = timed(lambda: train(obs, learner, Budget(n, 1), seed=1))
+    tight = timed(lambda: tight_loop.run(1, n))
+    print(f"{'the whole step, engine (train)':36} {whole:>12.2f}")
+    print(f"{'the whole step, tight loop':36} {tight:>12.2f}")
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
+
+
+
 SIDE_BY_SIDE = """
 import json, sys, time
 from semiotics import load
@@ -170,7 +323,12 @@ def main() -> None:
     parser.add_argument("--reference-steps", type=int, default=30_000)
     parser.add_argument("--team-only", action="store_true", help="only the several-agents table")
     parser.add_argument("--against", help="the python of another install: measure both side by side")
+    parser.add_argument("--profile", action="store_true",
+                        help="where the time of a step goes: each part of the loop alone, ns per call")
     args = parser.parse_args()
+    if args.profile:
+        profile(args)
+        return
     if args.against:
         side_by_side(args)
         return

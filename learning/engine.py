@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit
 
 from semiotics.learning.policy import Acting, Policy, best, choose
+from semiotics.learning.policy import unsigned as _u
 from semiotics.worlds.core import Sensing, Worlds, observe, step, step_one
 
 __all__ = ["Tables", "Carry", "Traces", "Sharing", "Record", "no_record", "begin", "advance", "merge", "share",
@@ -300,8 +301,8 @@ def _advance_many(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acti
                     a2 = 0
                     value = best(q, r, row2, i, s2, acting)
                 k = base[i] + s * n_actions[i] + a
-                q[r, k] += policy.alpha[i] * ((reward + policy.gamma[i] * value) - q[r, k])
-                counts[r, k] += 1
+                q[_u(r), _u(k)] += policy.alpha[i] * ((reward + policy.gamma[i] * value) - q[_u(r), _u(k)])
+                counts[_u(r), _u(k)] += 1
                 traces.food[r, i, episode_at] += reward
                 if counting:
                     record.used[r, i] += note(record.slots[r, i],
@@ -359,8 +360,8 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
                 a2 = 0
                 value = best(q, r, s2 * n, 0, s2, acting)
             k = s * n + a
-            q[r, k] += alpha * ((reward + gamma * value) - q[r, k])
-            counts[r, k] += 1
+            q[_u(r), _u(k)] += alpha * ((reward + gamma * value) - q[_u(r), _u(k)])
+            counts[_u(r), _u(k)] += 1
             food[episode_at] += reward
             left -= 1
             if left == 0:

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from semiotics.worlds.core import Observer
 
 __all__ = ["POLICY_ARGMAX", "POLICY_SOFTMAX", "Policy", "Acting", "policy_arrays", "acting_arrays",
-           "choose_action", "choose", "best"]
+           "choose_action", "choose", "best", "unsigned"]
 
 POLICY_ARGMAX = 0
 POLICY_SOFTMAX = 1
@@ -133,6 +133,16 @@ def choose_action(row: np.ndarray, learner: LearnerSpec, stream: Any, permitted:
 
 
 @njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
+def unsigned(index: int) -> Any:
+    """An index known not to be negative, as unsigned: numba then adds no wraparound fix for
+    negative indexes (which costs the loop's table reads a third of their speed, measured)."""
+    return np.uint64(index)
+
+
+_u = unsigned
+
+
+@njit(cache=True, _nrt=False, forceinline=True)  # type: ignore[call-overload]
 def _permitted(acting: Acting, masked: bool, i: int, s: int, a: int) -> bool:
     return not masked or acting.allowed[acting.mask_base[i] + s * acting.n_actions[i] + a]
 
@@ -146,7 +156,7 @@ def _argmax(q: np.ndarray, r: int, row: int, n: int, i: int, s: int, acting: Act
     for a in range(n):
         if not _permitted(acting, masked, i, s, a):
             continue
-        v = q[r, row + a]
+        v = q[_u(r), _u(row + a)]
         if arg < 0 or v > best_value:
             best_value = v
             arg = a
@@ -157,7 +167,7 @@ def _argmax(q: np.ndarray, r: int, row: int, n: int, i: int, s: int, acting: Act
         return arg
     k = int(draw(streams, r) * ties)
     for a in range(n):
-        if _permitted(acting, masked, i, s, a) and q[r, row + a] == best_value:
+        if _permitted(acting, masked, i, s, a) and q[_u(r), _u(row + a)] == best_value:
             if k == 0:
                 return a
             k -= 1
@@ -169,16 +179,16 @@ def _softmax(q: np.ndarray, r: int, row: int, n: int, i: int, s: int, temperatur
              masked: bool, streams: np.ndarray, weights: np.ndarray) -> int:
     top = -math.inf
     for a in range(n):
-        if _permitted(acting, masked, i, s, a) and q[r, row + a] > top:
-            top = q[r, row + a]
+        if _permitted(acting, masked, i, s, a) and q[_u(r), _u(row + a)] > top:
+            top = q[_u(r), _u(row + a)]
     total = 0.0
     for a in range(n):
         if not _permitted(acting, masked, i, s, a):
             weights[a] = 0.0
-        elif q[r, row + a] == top:
+        elif q[_u(r), _u(row + a)] == top:
             weights[a] = 1.0  # (exp(0.0), exactly: one exp fewer per step)
         else:
-            weights[a] = math.exp((q[r, row + a] - top) / temperature)
+            weights[a] = math.exp((q[_u(r), _u(row + a)] - top) / temperature)
         total += weights[a]
     u = draw(streams, r) * total
     acc = 0.0
@@ -230,8 +240,8 @@ def choose(q: np.ndarray, r: int, row: int, i: int, s: int, policy: Policy, acti
 def _best(q: np.ndarray, r: int, row: int, n: int, i: int, s: int, acting: Acting, masked: bool) -> float:
     value = -math.inf
     for b in range(n):
-        if _permitted(acting, masked, i, s, b) and q[r, row + b] > value:
-            value = q[r, row + b]
+        if _permitted(acting, masked, i, s, b) and q[_u(r), _u(row + b)] > value:
+            value = q[_u(r), _u(row + b)]
     return value
 
 

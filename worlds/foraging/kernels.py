@@ -62,7 +62,9 @@ def observe(grid: np.ndarray, cell: int, sensing: Any, i: int) -> int:
         return (cell % pw - sensing.margin) * sensing.height + (cell // pw - sensing.margin)
     s = sensing.constant[i]
     for k in range(sensing.n_sensors[i]):
-        s += sensing.values[i, k, grid[cell + sensing.offsets[i, k]]]
+        # Unsigned indexes (never negative here): numba then emits no wraparound
+        # fix for negative ones, which made this loop a third slower (measured).
+        s += sensing.values[i, k, np.uint64(grid[np.uint64(cell + sensing.offsets[i, k])])]
     return s
 
 
