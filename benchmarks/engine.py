@@ -6,11 +6,16 @@ to end), the reference implementation's speed and the ratio; then the compile
 time with an empty numba cache, and the time of the same first call once the
 on-disk cache is warm (each in a fresh process).
 
+Beside them, the hand-written tight loop of the same task (``benchmarks/tight_loop.py``,
+no project code: typeA with argmax) measured alternately with them, and the
+ratio of each row to it. ``--profile`` times each part of a step of typeA
+alone, in micro-kernels.
+
 Then agent-steps/s of the compiled team loop (several agents in one world,
 ``train_team`` of ``examples/team.sign``, one process), side by side with the
 single-agent figure of the same batch measured in the same run.
 
-    python benchmarks/engine.py [--runs 10] [--steps 1000000] [--repeats 3] [--team-only]
+    python benchmarks/engine.py [--runs 10] [--steps 1000000] [--repeats 3] [--team-only] [--profile]
 
 With ``--against PYTHON`` (the interpreter of another install, e.g. a venv of
 the commit before a change), it measures the same cases in both installs
@@ -93,6 +98,7 @@ def team_speeds(args: argparse.Namespace) -> None:
     train_team(interp, [build_observer(interp, "typeB", world)], [greedy], Budget(100, 2), seed=0)  # compile
     print(f"several agents in one world (examples/team.sign, argmax, 1 process, {args.runs} runs x {args.steps:,} steps)")
     print(f"{'team':34} {'agent-steps/s (M/s)':>20}")
+    speeds: dict[str, float] = {}
     for label, members in cases.items():
         times = []
         for _ in range(args.repeats):
@@ -105,7 +111,12 @@ def team_speeds(args: argparse.Namespace) -> None:
                            share_every=1000 if "share" in label else None)
             times.append(time.perf_counter() - t0)
         n = 1 if members is None else len(members)
-        print(f"{label:34} {args.runs * args.steps * n / statistics.median(times) / 1e6:>20.2f}")
+        speeds[label] = args.runs * args.steps * n / statistics.median(times)
+        print(f"{label:34} {speeds[label] / 1e6:>20.2f}", flush=True)
+    alone, team = speeds["typeB alone (single-agent engine)"], speeds["typeB alone (team engine)"]
+    shared, unshared = speeds["typeA + typeB, share every 1000"], speeds["typeA + typeB"]
+    print(f"team engine / single-agent engine, typeB alone: {team / alone:.2f}; sharing / not sharing: "
+          f"{shared / unshared:.2f}; load average {os.getloadavg()[0]:.2f}")
 
 
 def _profile_kernels():  # compiled on first use only: the other modes need none of it
@@ -347,22 +358,34 @@ def main() -> None:
     for learner in ("greedy", "boltz"):  # compile, or load the on-disk cache
         train(observers["typeB"], model.learner(learner), Budget(100, 2), seed=0)
     total = args.runs * args.steps
-    print(f"{args.runs} runs x {args.steps:,} steps = {total:,} env-steps per measurement; median of {args.repeats}")
-    print(f"{'agent':6} {'policy':8} {'1 proc (M/s)':>13} {'2 procs (M/s)':>14} {'2p/1p':>6} "
-          f"{'reference (k/s)':>16} {'1p/reference':>13}")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import tight_loop
+
+    tight_loop.run(1, 1000)  # compile, or load the on-disk cache
+    print(f"{args.runs} runs x {args.steps:,} steps = {total:,} env-steps per measurement; median of {args.repeats}; "
+          f"load average {os.getloadavg()[0]:.2f} at the start")
+    print(f"{'agent':6} {'policy':8} {'1 proc (M/s)':>13} {'2 procs (M/s)':>14} {'2p/1p':>6} {'tight (M/s)':>12} "
+          f"{'1p/tight':>9} {'reference (k/s)':>16} {'1p/reference':>13}")
     for agent in ("typeA", "typeB"):
         for learner, policy in (("greedy", "argmax"), ("boltz", "softmax")):
-            speeds = {}
-            for jobs in (1, 2):
-                times = []
-                for _ in range(args.repeats):
+            times: dict[int, list[float]] = {1: [], 2: []}
+            tight_times = []
+            for _ in range(args.repeats):  # the cases alternate, so that a change of load hits them alike
+                for jobs in (1, 2):
                     t0 = time.perf_counter()
                     train(observers[agent], model.learner(learner), Budget(args.steps, args.runs), seed=1, jobs=jobs)
-                    times.append(time.perf_counter() - t0)
-                speeds[jobs] = total / statistics.median(times)
+                    times[jobs].append(time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                tight_loop.run(args.runs, args.steps)  # (typeA with greedy: the one task it does)
+                tight_times.append(time.perf_counter() - t0)
+            speeds = {jobs: total / statistics.median(t) for jobs, t in times.items()}
+            tight = total / statistics.median(tight_times)
             ref = reference_speed(model, agent, learner, args.reference_steps)
             print(f"{agent:6} {policy:8} {speeds[1] / 1e6:>13.2f} {speeds[2] / 1e6:>14.2f} {speeds[2] / speeds[1]:>6.2f} "
-                  f"{ref / 1e3:>16.1f} {speeds[1] / ref:>13.0f}")
+                  f"{tight / 1e6:>12.2f} {speeds[1] / tight:>9.2f} {ref / 1e3:>16.1f} {speeds[1] / ref:>13.0f}",
+                  flush=True)
+    print("tight: benchmarks/tight_loop.py, typeA argmax written by hand (the yardstick of every row); "
+          f"load average {os.getloadavg()[0]:.2f} at the end")
     team_speeds(args)
     with tempfile.TemporaryDirectory() as cache:
         cold = first_call_seconds(cache)
