@@ -182,7 +182,17 @@ def _profile_kernels():  # compiled on first use only: the other modes need none
                     at += 1
                     left = episode
 
-    return draws, observes, chooses, bests, updates, steps_one, bins
+    @njit(cache=False, _nrt=False)
+    def streams_over(q, counts, n):
+        """A plain pass of count-weighted sums over n entries: what any merge of n entries must at least do."""
+        summed, total = 0.0, 0.0
+        for k in range(n):
+            w = float(counts[0, k % counts.shape[1]])
+            summed += w * q[0, k % q.shape[1]]
+            total += w
+        return summed / max(total, 1.0)
+
+    return draws, observes, chooses, bests, updates, steps_one, bins, streams_over
 
 
 def profile(args: argparse.Namespace) -> None:
@@ -193,7 +203,7 @@ def profile(args: argparse.Namespace) -> None:
     from semiotics import load
     from semiotics.learning.engine import Carry, Tables, Traces, advance, begin, no_record
     from semiotics.learning.policy import acting_arrays, policy_arrays
-    from semiotics.learning.train import Budget, initial_tables, prepare_runs, train
+    from semiotics.learning.train import Budget, initial_tables, prepare_runs, run_engine, train
     from semiotics.logic import evaluate
     from semiotics.worlds.core import pack_sensing, world_arrays
     from semiotics.worlds.sensing import build_observer
@@ -201,7 +211,7 @@ def profile(args: argparse.Namespace) -> None:
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import tight_loop
 
-    draws, observes, chooses, bests, updates, steps_one, bins = _profile_kernels()
+    draws, observes, chooses, bests, updates, steps_one, bins, streams_over = _profile_kernels()
     model = load(ROOT / "examples" / "paper.sign")
     interp = evaluate(model)
     obs = build_observer(interp, "typeA", model.world("paper"))
@@ -216,9 +226,14 @@ def profile(args: argparse.Namespace) -> None:
     greedy, boltz = policy_arrays([model.learner("greedy")]), policy_arrays([model.learner("boltz")])
     q = initial_tables(model.learner("greedy"), obs.n_states, 5, [np.random.SeedSequence(2)]).reshape(1, -1)
     counts = np.zeros(q.shape, dtype=np.int64)
-    states = rng.integers(0, obs.n_states, n)
-    cells = free[rng.integers(0, n_free, n)]
-    keys = rng.integers(0, q.shape[1], n)
+    # The cells of a real trajectory (a run of n steps), and the states they show on its first grid:
+    # the micro-kernels then touch the tables with the loop's own locality.
+    trained_q, trained_counts = q.reshape(1, obs.n_states, 5).copy(), np.zeros((1, obs.n_states, 5), dtype=np.int64)
+    cells = run_engine(setup, trained_q, trained_counts, n, 1000, record=True)["positions"][0].copy()
+    first_grid = setup.worlds[0].grid
+    states = np.array([obs.index(first_grid, int(c)) for c in cells[:min(n, 200_000)]], dtype=np.int64)
+    states = np.resize(states, n)
+    keys = states * 5 + rng.integers(0, 5, n)
     values = rng.integers(0, 2, n).astype(np.float64)
     moves = acting.moves[0][rng.integers(0, 5, n)]
     weights = np.empty(5)
@@ -248,7 +263,7 @@ def profile(args: argparse.Namespace) -> None:
             times.append(time.perf_counter() - t0)
         return statistics.median(times) / n * 1e9
 
-    print(f"micro-kernels of typeA's step ({n:,} calls each, median of {args.repeats}; "
+    print(f"micro-kernels of typeA's step ({n:,} calls each over the cells of a real run, median of {args.repeats}; "
           f"load average {os.getloadavg()[0]:.2f} at the start)")
     print(f"{'part':36} {'ns per call':>12}")
     for name, run in parts.items():
@@ -268,6 +283,23 @@ def profile(args: argparse.Namespace) -> None:
     tight = timed(lambda: tight_loop.run(1, n))
     print(f"{'the whole step, engine (train)':36} {whole:>12.2f}")
     print(f"{'the whole step, tight loop':36} {tight:>12.2f}")
+    # A share point of typeA + typeB (examples/team.sign), against a plain pass over as many entries.
+    from semiotics.learning.engine import share
+    from semiotics.learning.train import sharing_arrays, sharing_mappings, table_bases
+    from semiotics.worlds.sensing import common_layout
+
+    team = load(ROOT / "examples" / "team.sign")
+    team_interp = evaluate(team)
+    members = common_layout([build_observer(team_interp, a, team.world("paper")) for a in ("typeA", "typeB")])
+    sharing = sharing_arrays(members, sharing_mappings(team_interp, members), 1000, 10**6)
+    bases, total = table_bases(members)
+    shared = Tables(rng.uniform(size=(1, total)), rng.integers(0, 3, size=(1, total)), bases)
+    team_acting = acting_arrays(members)
+    entries = total + int(sharing.ptr[-1]) * 5  # every target entry written, every generated source entry read
+    merge_ms = timed(lambda: share(shared, team_acting, sharing)) * n / 1e6
+    plain_ms = timed(lambda: streams_over(shared.q, shared.counts, entries)) * n / 1e6
+    print(f"{'a share point, typeA + typeB':36} {merge_ms:>9.2f} ms ({entries:,} entries)")
+    print(f"{'a plain pass over as many entries':36} {plain_ms:>9.2f} ms")
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
 
 
@@ -276,7 +308,10 @@ SIDE_BY_SIDE = """
 import json, sys, time
 from semiotics import load
 from semiotics.learning.train import Budget, train
-from semiotics.learning.train import train_team
+try:
+    from semiotics.learning.train import train_team
+except ImportError:  # (an install from before the one-path merge)
+    from semiotics.learning.team import train_team
 from semiotics.logic import evaluate
 try:
     from semiotics.worlds.sensing import build_observer

@@ -191,39 +191,33 @@ def merge(tables: Tables, acting: Acting, sharing: Sharing, r: int) -> None:
             masked_i = masked[i]
             for g in range(sharing.n_groups[p]):
                 lo, hi = sharing.ptr[sharing.ptr_base[p] + g], sharing.ptr[sharing.ptr_base[p] + g + 1]
-                at = sharing.sum_base[p] + g * nj
                 for a in range(nj):
-                    sums[at + a] = 0.0
-                    totals[at + a] = 0.0
-                # Source state by source state (each row read once, all its actions), so every
-                # entry's sums still run over source states, then source actions, in ascending order.
-                for x in range(lo, hi):
-                    ss = sharing.states[x]
-                    source_row = base[i] + ss * ni
-                    mask_row = mask_base[i] + ss * ni
-                    for a in range(nj):
-                        summed = sums[at + a]
-                        total = totals[at + a]
-                        for y in range(sharing.act_ptr[sharing.act_base[p] + a],
-                                       sharing.act_ptr[sharing.act_base[p] + a + 1]):
+                    first_b, last_b = sharing.act_ptr[sharing.act_base[p] + a], sharing.act_ptr[sharing.act_base[p] + a + 1]
+                    summed = 0.0  # (in registers: the sums of one entry, in the order of the module doc)
+                    total = 0.0
+                    for x in range(lo, hi):
+                        ss = sharing.states[x]
+                        source_row = base[i] + ss * ni
+                        mask_row = mask_base[i] + ss * ni
+                        for y in range(first_b, last_b):
                             b = sharing.actions[y]
                             w = float(counts[source_row + b])
                             if w == 0.0 or (masked_i and not allowed[mask_row + b]):
                                 continue
                             summed += w * q[source_row + b]
                             total += w
-                        sums[at + a] = summed
-                        totals[at + a] = total
+                    at = sharing.sum_base[p] + g * nj + a
+                    sums[at] = summed
+                    totals[at] = total
     for j in range(m):
         nj = n_actions[j]
-        first_p, last_p = sharing.first[j], sharing.first[j + 1]
         for s in range(sharing.n_states[j]):
             row = base[j] + s * nj
             for a in range(nj):
                 own = float(counts[row + a])
                 summed = own * q[row + a]
                 total = own
-                for p in range(first_p, last_p):
+                for p in range(sharing.first[j], sharing.first[j + 1]):
                     at = sharing.sum_base[p] + sharing.group[sharing.group_base[p] + s] * nj + a
                     summed += sums[at]
                     total += totals[at]

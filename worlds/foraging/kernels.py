@@ -19,7 +19,9 @@ arguments), so agents of different signs share one loop.
 The kernels allocate nothing, so they are compiled without numba's reference
 counting (``_nrt=False``): a call from the learners' loop then passes its
 arrays without the atomic increments and decrements that would otherwise
-halve the speed of the loop (measured; see ``benchmarks/engine.py``).
+halve the speed of the loop (measured; see ``benchmarks/engine.py``). They
+are inlined into their callers (``forceinline``): a call would otherwise pass
+the named tuples of arrays on the stack at every step.
 """
 
 from __future__ import annotations
