@@ -186,10 +186,12 @@ def _profile_kernels():  # compiled on first use only: the other modes need none
     def streams_over(q, counts, n):
         """A plain pass of count-weighted sums over n entries: what any merge of n entries must at least do."""
         summed, total = 0.0, 0.0
-        for k in range(n):
-            w = float(counts[0, k % counts.shape[1]])
-            summed += w * q[0, k % q.shape[1]]
-            total += w
+        size = q.shape[1]
+        for first in range(0, n, size):
+            for k in range(min(size, n - first)):
+                w = float(counts[0, k])
+                summed += w * q[0, k]
+                total += w
         return summed / max(total, 1.0)
 
     return draws, observes, chooses, bests, updates, steps_one, bins, streams_over
