@@ -14,6 +14,7 @@ PATH = ROOT / "benchmarks" / "tight_loop.py"
 def _module():
     spec = importlib.util.spec_from_file_location("tight_loop", PATH)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # (numba's on-disk cache imports the module by name)
     spec.loader.exec_module(module)
     return module
 
