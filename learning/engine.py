@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit
 
 from semiotics.learning.policy import Acting, Policy, best, choose
+from semiotics.learning.policy import unsigned as _u
 from semiotics.worlds.core import Sensing, Worlds, observe, step, step_one
 
 __all__ = ["Tables", "Carry", "Traces", "Sharing", "Record", "no_record", "begin", "advance", "merge", "share",
@@ -260,29 +261,44 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
             carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record) -> None:
     """Run steps ``first`` .. ``last - 1`` of every run, in place (call :func:`begin` once before).
 
-    A share point falls between two calls (:func:`share`). One agent takes
-    the same loop without the order of moves (:func:`_advance_one`, the
-    benchmark's fast path; the same kernels and draws).
+    A share point falls between two calls (:func:`share`). This function
+    only allocates the loop's scratch arrays: the loop itself
+    (:func:`_advance_many`) is compiled without numba's reference counting,
+    which would otherwise cost atomic increments and decrements at every call
+    of a kernel. One agent takes the same loop without the order of moves
+    (:func:`_advance_one`, the benchmark's fast path; the same kernels and
+    draws).
     """
+    m = acting.n_actions.shape[0]
+    weights = np.empty(acting.moves.shape[1])  # softmax scratch
+    block = np.empty((m, BLOCK if record.slots.shape[2] > 0 else 0), dtype=np.int64)  # keys not yet counted
+    if m == 1:
+        _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record, weights,
+                     block)
+    else:
+        _advance_many(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record, weights,
+                      np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64),
+                      block, np.zeros(m, dtype=np.int64))
+
+
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+def _advance_many(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, policy: Policy,
+                  carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record,
+                  weights: np.ndarray, moves: np.ndarray, order: np.ndarray, rewards: np.ndarray,
+                  block: np.ndarray, held: np.ndarray) -> None:
+    """:func:`advance` for M >= 2 agents (scratch: ``moves``, ``order``, ``rewards`` (M,); each
+    agent's transition keys not yet counted, ``block`` (M, BLOCK or 0), ``held`` (M,) of them)."""
     q, counts, base = tables.q, tables.counts, tables.base
     m = acting.n_actions.shape[0]
-    if m == 1:
-        _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record)
-        return
     trace = traces.positions.shape[2] > 0
     counting = record.slots.shape[2] > 0
-    block = np.empty((m, BLOCK if counting else 0), dtype=np.int64)  # each agent's keys not yet counted
-    held = np.zeros(m, dtype=np.int64)
-    weights = np.empty(acting.moves.shape[1])  # softmax scratch, allocated once
-    moves = np.empty(m, dtype=np.int64)
-    order = np.empty(m, dtype=np.int64)
-    rewards = np.empty(m, dtype=np.int64)
     streams = worlds.streams
     n_actions = acting.n_actions
     for r in range(q.shape[0]):
         grid, free, n_free = worlds.grids[r], worlds.free[r], worlds.n_free[r]
         agents = worlds.agents[r]
         states, actions = carry.states[r], carry.actions[r]
+        episode_at, left = first // episode, episode - first % episode  # (no division per step)
         for t in range(first, last):
             for i in range(m):
                 if not policy.sarsa[i]:
@@ -301,9 +317,9 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
                     a2 = 0
                     value = best(q, r, row2, i, s2, acting)
                 k = base[i] + s * n_actions[i] + a
-                q[r, k] += policy.alpha[i] * ((reward + policy.gamma[i] * value) - q[r, k])
-                counts[r, k] += 1
-                traces.food[r, i, t // episode] += reward
+                q[_u(r), _u(k)] += policy.alpha[i] * ((reward + policy.gamma[i] * value) - q[_u(r), _u(k)])
+                counts[_u(r), _u(k)] += 1
+                traces.food[r, i, episode_at] += reward
                 if counting:
                     block[i, held[i]] = ((s * n_actions[i] + a) * record.n_states[i] + s2) * 2 + reward
                     held[i] += 1
@@ -316,6 +332,10 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
                 states[i] = s2
                 if policy.sarsa[i]:
                     actions[i] = a2
+            left -= 1
+            if left == 0:
+                episode_at += 1
+                left = episode
         if counting:
             for i in range(m):
                 record.used[r, i] += flush(record.slots[r, i], block[i], held[i])
@@ -329,20 +349,20 @@ def share(tables: Tables, acting: Acting, sharing: Sharing) -> None:
         merge(tables, acting, sharing, r)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, policy: Policy,
-                 carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record) -> None:
+                 carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record,
+                 weights: np.ndarray, blocks: np.ndarray) -> None:
     """:func:`advance` for a world of one agent: the settings read once, the step of one agent."""
     q, counts = tables.q, tables.counts
     trace = traces.positions.shape[2] > 0
     counting = record.slots.shape[2] > 0
     n_states = record.n_states[0]
-    weights = np.empty(acting.moves.shape[1])
     streams = worlds.streams
     n = acting.n_actions[0]
     moves = acting.moves[0]
     sarsa, alpha, gamma, arrival = policy.sarsa[0], policy.alpha[0], policy.gamma[0], sensing.arrival[0]
-    block = np.empty(BLOCK if counting else 0, dtype=np.int64)  # the keys not yet counted
+    block = blocks[0]  # the keys not yet counted
     for r in range(q.shape[0]):
         grid, free, n_free = worlds.grids[r], worlds.free[r], worlds.n_free[r]
         agent = worlds.agents[r, 0]
@@ -352,6 +372,7 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
         slots = record.slots[r, 0]
         new = 0
         held = 0
+        episode_at, left = first // episode, episode - first % episode  # (no division per step)
         for t in range(first, last):
             if not sarsa:
                 a = choose(q, r, s * n, 0, s, policy, acting, streams, weights)
@@ -364,9 +385,13 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
                 a2 = 0
                 value = best(q, r, s2 * n, 0, s2, acting)
             k = s * n + a
-            q[r, k] += alpha * ((reward + gamma * value) - q[r, k])
-            counts[r, k] += 1
-            food[t // episode] += reward
+            q[_u(r), _u(k)] += alpha * ((reward + gamma * value) - q[_u(r), _u(k)])
+            counts[_u(r), _u(k)] += 1
+            food[episode_at] += reward
+            left -= 1
+            if left == 0:
+                episode_at += 1
+                left = episode
             if counting:
                 block[held] = (k * n_states + s2) * 2 + reward
                 held += 1
