@@ -32,6 +32,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from semiotics.learning.models import WorldModel
+from semiotics.learning.planning import act_on, after_step
 from semiotics.learning.policy import Acting, Policy, best, choose
 from semiotics.worlds.core import Sensing, Worlds, observe, step, step_one
 
@@ -240,8 +242,12 @@ def begin(tables: Tables, worlds: Worlds, sensing: Sensing, policy: Policy, acti
 
 @njit(cache=True)
 def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, policy: Policy,
-            carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record) -> None:
+            carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record,
+            model: WorldModel) -> None:
     """Run steps ``first`` .. ``last - 1`` of every run, in place (call :func:`begin` once before).
+
+    ``model``: the world model of a planning learner (one agent alone,
+    :mod:`semiotics.learning.planning`), or one with lookahead and dyna 0.
 
     A share point falls between two calls (:func:`share`). One agent takes
     the same loop without the order of moves (:func:`_advance_one`, the
@@ -250,7 +256,7 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
     q, counts, base = tables.q, tables.counts, tables.base
     m = acting.n_actions.shape[0]
     if m == 1:
-        _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record)
+        _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record, model)
         return
     trace = traces.positions.shape[2] > 0
     counting = record.slots.shape[2] > 0
@@ -305,7 +311,8 @@ def share(tables: Tables, acting: Acting, sharing: Sharing) -> None:
 
 @njit(cache=True)
 def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, policy: Policy,
-                 carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record) -> None:
+                 carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record,
+                 model: WorldModel) -> None:
     """:func:`advance` for a world of one agent: the settings read once, the step of one agent."""
     q, counts = tables.q, tables.counts
     trace = traces.positions.shape[2] > 0
@@ -316,6 +323,7 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
     n = acting.n_actions[0]
     moves = acting.moves[0]
     sarsa, alpha, gamma, arrival = policy.sarsa[0], policy.alpha[0], policy.gamma[0], sensing.arrival[0]
+    values = np.zeros((q.shape[0], n))  # a planning learner's values of the actions (planning.act_on)
     for r in range(q.shape[0]):
         grid, free, n_free = worlds.grids[r], worlds.free[r], worlds.n_free[r]
         agent = worlds.agents[r, 0]
@@ -326,11 +334,13 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
         new = 0
         for t in range(first, last):
             if not sarsa:
-                a = choose(q, r, s * n, 0, s, policy, acting, streams, weights)
+                over, row = act_on(model, q, r, s, n, acting, 0, gamma, values)
+                a = choose(over, r, row, 0, s, policy, acting, streams, weights)
             agent, reward = step_one(grid, free, n_free, agent, moves[a], streams, r)
             s2 = observe(grid, agent, sensing, 0) + reward * arrival
             if sarsa:
-                a2 = choose(q, r, s2 * n, 0, s2, policy, acting, streams, weights)
+                over, row = act_on(model, q, r, s2, n, acting, 0, gamma, values)
+                a2 = choose(over, r, row, 0, s2, policy, acting, streams, weights)
                 value = q[r, s2 * n + a2]
             else:
                 a2 = 0
@@ -338,6 +348,7 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
             k = s * n + a
             q[r, k] += alpha * ((reward + gamma * value) - q[r, k])
             counts[r, k] += 1
+            after_step(model, q, r, k, counts[r, k], s2, reward, n, acting, 0, alpha, gamma, streams)
             food[t // episode] += reward
             if counting:
                 new += note(slots, (k * n_states + s2) * 2 + reward)

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from semiotics.learning.engine import Sharing
+from semiotics.learning.models import WorldModel
+from semiotics.learning.planning import py_after_step, py_row
 from semiotics.learning.policy import choose_action
 from semiotics.model.specs import LearnerSpec
 from semiotics.worlds.core import Observer, World
@@ -59,12 +61,17 @@ class Trace:
 
 def run_team_reference(world: World, observers: Sequence[Observer], learners: Sequence[LearnerSpec],
                        q: Sequence[np.ndarray], counts: Sequence[np.ndarray], steps: int, episode: int,
-                       transitions: Sequence[dict[tuple[int, int, int, int], int]] | None = None) -> TeamTrace:
+                       transitions: Sequence[dict[tuple[int, int, int, int], int]] | None = None,
+                       model: WorldModel | None = None) -> TeamTrace:
     """Learn for ``steps`` steps, updating each agent's ``q[i]`` and ``counts[i]``
     ((n_states_i, n_actions_i)) in place; with ``transitions`` (a dict per
-    agent), also count each agent's (state, action, next state, reward) there."""
+    agent), also count each agent's (state, action, next state, reward) there.
+    ``model``: a planning learner's world model (one agent alone, one run;
+    :mod:`semiotics.learning.planning`)."""
     stream = world.stream
     m = len(observers)
+    if model is not None and m > 1:
+        raise ValueError("a world model plans for an agent alone in its world")
     sarsa = [learner.update == "sarsa" for learner in learners]
     food = np.zeros((m, -(-steps // episode)), dtype=np.int64)
     positions: list[list[int]] = [[] for _ in range(m)]
@@ -76,19 +83,23 @@ def run_team_reference(world: World, observers: Sequence[Observer], learners: Se
     for t in range(steps):
         for i in range(m):
             if not sarsa[i]:
-                a[i] = choose_action(q[i][s[i]], learners[i], stream, observers[i].permitted(s[i]))
+                row = py_row(model, q[i], s[i], observers[i].allowed, learners[i].gamma)
+                a[i] = choose_action(row, learners[i], stream, observers[i].permitted(s[i]))
         got = world.step(a)
         view = world.view()
         for i in range(m):
             obs, learner = observers[i], learners[i]
             s2 = obs.index(view, world.agents[i]) + got[i] * obs.arrival_bonus
             if sarsa[i]:
-                a2 = choose_action(q[i][s2], learner, stream, obs.permitted(s2))
+                a2 = choose_action(py_row(model, q[i], s2, obs.allowed, learner.gamma), learner, stream,
+                                   obs.permitted(s2))
                 target = got[i] + learner.gamma * float(q[i][s2, a2])
             else:
                 target = got[i] + learner.gamma * max(float(q[i][s2, b]) for b in obs.permitted(s2))
             q[i][s[i], a[i]] = q[i][s[i], a[i]] + learner.alpha * (target - q[i][s[i], a[i]])
             counts[i][s[i], a[i]] += 1
+            py_after_step(model, q[i], s[i] * len(obs.actions) + a[i], int(counts[i][s[i], a[i]]), s2, got[i],
+                          obs.allowed, learner.alpha, learner.gamma, stream)
             if transitions is not None:
                 seen = (s[i], a[i], s2, got[i])
                 transitions[i][seen] = transitions[i].get(seen, 0) + 1
@@ -102,10 +113,11 @@ def run_team_reference(world: World, observers: Sequence[Observer], learners: Se
 
 
 def run_reference(world: World, observer: Observer, learner: LearnerSpec, q: np.ndarray, counts: np.ndarray,
-                  steps: int, episode: int, transitions: dict[tuple[int, int, int, int], int] | None = None) -> Trace:
+                  steps: int, episode: int, transitions: dict[tuple[int, int, int, int], int] | None = None,
+                  model: WorldModel | None = None) -> Trace:
     """:func:`run_team_reference` for a world of one agent (``q`` and ``counts`` (n_states, n_actions))."""
     trace = run_team_reference(world, [observer], [learner], [q], [counts], steps, episode,
-                               None if transitions is None else [transitions])
+                               None if transitions is None else [transitions], model)
     return Trace(trace.positions[0], trace.rewards[0], trace.food[0])
 
 

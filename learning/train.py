@@ -49,6 +49,8 @@ import numpy as np
 
 from semiotics.errors import ConfigurationError, DataError
 from semiotics.learning.engine import Carry, Record, Sharing, Tables, Traces, advance, begin, no_record, share
+from semiotics.learning.models import Fixed, WorldModel, no_fixed
+from semiotics.learning.models import world_model as model_arrays
 from semiotics.learning.policy import acting_arrays, policy_arrays
 from semiotics.learning.transitions import (
     Transitions,
@@ -214,6 +216,7 @@ class Setup:
     learner: LearnerSpec
     worlds: list[Generated]
     states: np.ndarray  # uint64 stream state of each run after world generation
+    fixed: Fixed | None = None  # a planning learner's fixed world model (semiotics.learning.models)
 
 
 def prepare_team(observers: Sequence[Observer], seeds: Sequence[np.random.SeedSequence]
@@ -241,8 +244,11 @@ CHUNK_ENV_STEPS = 4_000_000
 def run_team_engine(observers: Sequence[Observer], learners: Sequence[LearnerSpec], worlds: Worlds,
                     q: np.ndarray, counts: np.ndarray, steps: int, episode: int, record: bool = False,
                     sharing: Sharing | None = None, on_chunk: Callable[[int], None] | None = None,
-                    transitions: list[Record] | None = None) -> Traces:
+                    transitions: list[Record] | None = None, fixed: Fixed | None = None) -> Traces:
     """Run the compiled loop on packed tables ``q``/``counts`` (R, total), in place.
+
+    A planning learner (``plan ...``, one agent alone) plans with ``fixed``
+    (:mod:`semiotics.learning.models`) and what it learns in the loop.
 
     The loop runs in chunks of steps; between chunks Python answers signals
     (Ctrl-C) and ``on_chunk`` is called with the steps done so far. With
@@ -257,6 +263,7 @@ def run_team_engine(observers: Sequence[Observer], learners: Sequence[LearnerSpe
     trace = steps if record else 0
     traces = Traces(np.zeros((runs, m, -(-steps // episode)), dtype=np.int64),
                     np.zeros((runs, m, trace), dtype=np.int64), np.zeros((runs, m, trace), dtype=np.int64))
+    planner = _world_model(observers, learners, runs, fixed)
     begin(tables, worlds, seeing, policy, acting, carry)
     chunk = max(1, CHUNK_ENV_STEPS // max(1, runs * m))
     if transitions is not None:
@@ -274,7 +281,7 @@ def run_team_engine(observers: Sequence[Observer], learners: Sequence[LearnerSpe
             if transitions is not None:
                 counted = ensure_room(counted, last - at)
                 stop = min(last, at + room(counted))
-            advance(tables, worlds, seeing, acting, policy, carry, at, stop, episode, traces, counted)
+            advance(tables, worlds, seeing, acting, policy, carry, at, stop, episode, traces, counted, planner)
             at = stop
         if sharing is not None and every and last % every == 0 and last < steps:
             share(tables, acting, sharing)
@@ -283,6 +290,20 @@ def run_team_engine(observers: Sequence[Observer], learners: Sequence[LearnerSpe
     if transitions is not None:
         transitions.append(counted)
     return traces
+
+
+def _world_model(observers: Sequence[Observer], learners: Sequence[LearnerSpec], runs: int,
+                 fixed: Fixed | None) -> WorldModel:
+    """The loop's world model: a planning learner's, or one that plans nothing."""
+    planning = [x for x in learners if x.plans]
+    if planning and len(learners) > 1:
+        raise ConfigurationError(f"learner '{planning[0].name}' plans with a world model, which only an agent "
+                                 "alone in its world can do for now", planning[0].position)
+    if not planning:
+        return model_arrays(0, 0, "signs", no_fixed(), runs, 0)
+    learner, o = planning[0], observers[0]
+    return model_arrays(learner.lookahead, learner.dyna, learner.model, fixed, runs, o.n_states * len(o.actions),
+                       o.agent)
 
 
 def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,
@@ -299,7 +320,7 @@ def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, epis
     worlds = world_arrays(setup.worlds, setup.states)
     flat_q, flat_counts = q.reshape(runs, -1), counts.reshape(runs, -1)
     traces = run_team_engine([setup.observer], [setup.learner], worlds, flat_q, flat_counts, steps, episode,
-                             record, on_chunk=on_chunk, transitions=transitions)
+                             record, on_chunk=on_chunk, transitions=transitions, fixed=setup.fixed)
     if not np.shares_memory(flat_q, q):  # (a table that was not contiguous)
         q[...] = flat_q.reshape(q.shape)
         counts[...] = flat_counts.reshape(counts.shape)
@@ -366,6 +387,7 @@ def train(
     progress: Callable[[int], None] | None = None,
     executor: Executor | None = None,
     record_transitions: bool = False,
+    world_model: Fixed | None = None,
 ) -> Result:
     """Train ``budget.runs`` independent learners of one agent for ``budget.steps`` steps each.
 
@@ -394,6 +416,10 @@ def train(
     record_transitions
         Also count every run's transitions (``Result.transitions``); the
         tables and food are the same either way.
+    world_model
+        For a learner that plans with ``model signs``, ``both`` or ``from
+        AGENT``, the fixed part of its model
+        (:func:`semiotics.learning.planning.learner_model` builds it).
 
     Returns
     -------
@@ -427,6 +453,9 @@ def train(
     else:
         q = _check_initial(np.asarray(initial_table), observer, runs)
     setup = prepare_runs(observer, learner, seeds)
+    if learner.plans:
+        _world_model([observer], [learner], 1, world_model)  # (checked before the pool starts)
+        setup = Setup(observer, learner, setup.worlds, setup.states, world_model)
     counts = np.zeros(q.shape, dtype=np.int64)
     food = np.zeros((runs, budget.episodes), dtype=np.int64)
     chunks = _chunks(runs, jobs)
@@ -440,7 +469,7 @@ def train(
         if progress:
             progress(runs)
     else:
-        payloads = [(Setup(observer, learner, setup.worlds[a:b], setup.states[a:b]), q[a:b].copy(), steps, episode,
+        payloads = [(Setup(observer, learner, setup.worlds[a:b], setup.states[a:b], setup.fixed), q[a:b].copy(), steps, episode,
                      bool(record_transitions)) for a, b in chunks]
         done = 0
         parts: list[Transitions] = []

@@ -63,7 +63,15 @@ def _learner(learner: LearnerSpec) -> list[str]:
         f"temperature {learner.temperature!r}",
         f"init {learner.init}",
         f"update {learner.update}",
-    ]
+    ] + _plan_lines(learner)
+
+
+def _plan_lines(learner: LearnerSpec) -> list[str]:
+    if not learner.plans:
+        return []
+    plan = " ".join(f"{key} {n}" for key, n in (("lookahead", learner.lookahead), ("dyna", learner.dyna)) if n)
+    model = f"from {learner.model_source}" if learner.model == "from" else learner.model
+    return [f"plan {plan}" if plan else "plan dyna 0", f"model {model}"]
 
 
 def _experiment(exp: ExperimentSpec) -> list[str]:

@@ -245,6 +245,48 @@ def _init(setting: Setting) -> dict[str, Any]:
     )
 
 
+#: The deepest lookahead and the most Dyna backups per step a learner may ask for.
+MAX_LOOKAHEAD = 3
+MAX_DYNA = 100
+
+
+def _plan(setting: Setting) -> dict[str, Any]:
+    """``plan lookahead D``, ``plan dyna K`` or ``plan lookahead D dyna K``."""
+    usage = "lookahead D, dyna K or lookahead D dyna K"
+    values = setting.values
+    if not values or len(values) % 2:
+        raise ConfigurationError(f"'plan' is written {usage}", setting.position)
+    out: dict[str, Any] = {}
+    bounds = {"lookahead": (1, MAX_LOOKAHEAD), "dyna": (0, MAX_DYNA)}
+    for k in range(0, len(values), 2):
+        word = _word(setting, k, usage)
+        if word not in bounds:
+            raise ConfigurationError(f"'plan' takes lookahead or dyna, not '{word}'", _pos(values[k]),
+                                     did_you_mean(word, tuple(bounds)))
+        if word in out:
+            raise ConfigurationError(f"'plan' names {word} twice", _pos(values[k]))
+        n = _integer(setting, k + 1)
+        low, high = bounds[word]
+        if not low <= n <= high:
+            raise ConfigurationError(f"'plan {word}' must be in {low}..{high}, not {n}", _pos(values[k + 1]))
+        out[word] = n
+    return out
+
+
+def _model(setting: Setting) -> dict[str, Any]:
+    """``model signs | experience | both | from AGENT``."""
+    usage = "signs, experience, both or from AGENT"
+    word = _word(setting, 0, usage)
+    if word == "from":
+        _arity(setting, 2, "from AGENT")
+        return {"model": "from", "model_source": _word(setting, 1, "an agent name")}
+    _arity(setting, 1, usage)
+    if word not in ("signs", "experience", "both"):
+        raise ConfigurationError(f"'model' must be {usage}, not '{word}'", _pos(setting.values[0]),
+                                 did_you_mean(word, ("signs", "experience", "both", "from")))
+    return {"model": word}
+
+
 LEARNER_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "policy": lambda s: {"policy": _choice(s, ("argmax", "softmax"))},
     "epsilon": lambda s: {"epsilon": _in_range(s, 0.0, 1.0)},
@@ -253,6 +295,8 @@ LEARNER_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {
     "temperature": lambda s: {"temperature": _in_range(s, 0.0, float("inf"), open_low=True)},
     "init": _init,
     "update": lambda s: {"update": _choice(s, ("qlearning", "sarsa"))},
+    "plan": _plan,
+    "model": _model,
 }
 
 

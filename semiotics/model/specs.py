@@ -140,6 +140,10 @@ class LearnerSpec:
     ``policy`` is ``argmax`` (epsilon-greedy, ties broken at random) or
     ``softmax`` (Boltzmann with ``temperature``; ``epsilon`` defaults to 0
     there). ``update`` is ``qlearning`` (max backup) or ``sarsa``.
+    ``lookahead`` (0: none) and ``dyna`` (0: none) plan with the world model
+    ``model`` (``signs``, ``experience``, ``both`` or ``from``, the last with
+    ``model_source`` naming the agent whose learned model is used); see
+    :mod:`semiotics.learning.planning`.
     """
 
     name: str
@@ -150,7 +154,16 @@ class LearnerSpec:
     temperature: float = 1.0
     init: InitSpec = InitSpec()
     update: str = "qlearning"
+    lookahead: int = 0
+    dyna: int = 0
+    model: str = "signs"
+    model_source: str | None = None
     position: Position | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def plans(self) -> bool:
+        """True when the learner uses its world model (lookahead or Dyna backups)."""
+        return self.lookahead > 0 or self.dyna > 0
 
 
 @dataclass(frozen=True)
