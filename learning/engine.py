@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from semiotics.learning.models import WorldModel
-from semiotics.learning.planning import act_on, after_step
+from semiotics.learning.planning import act_on, after_step, refresh_all
 from semiotics.learning.policy import Acting, Policy, best, choose
 from semiotics.worlds.core import Sensing, Worlds, observe, step, step_one
 
@@ -332,6 +332,7 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
         food = traces.food[r, 0]
         slots = record.slots[r, 0]
         new = 0
+        refresh_all(model, q, r, n, acting, 0)  # (a planning learner's leaves; nothing otherwise)
         for t in range(first, last):
             if not sarsa:
                 over, row = act_on(model, q, r, s, n, acting, 0, gamma, values)

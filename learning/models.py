@@ -97,7 +97,9 @@ class WorldModel(NamedTuple):
     ``lookahead`` (0: act on the table), ``dyna`` (backups per real step),
     ``kind`` (:data:`KIND_FIXED` ...). ``seen`` (R, pairs) lists each run's
     pairs in the order they were first taken, ``n_seen`` (R,) how many (Dyna
-    samples among them).
+    samples among them). ``leaves`` (R, n_states) holds max_b Q(s, b) over the
+    permitted actions of every state, kept up to date by the loop for a
+    learner that looks ahead (the leaves of its lookahead; (R, 0) otherwise).
     """
 
     lookahead: int
@@ -107,6 +109,7 @@ class WorldModel(NamedTuple):
     learned: Learned
     seen: np.ndarray
     n_seen: np.ndarray
+    leaves: np.ndarray
 
 
 def no_fixed() -> Fixed:
@@ -138,8 +141,9 @@ def learned_part(runs: int, pairs: int, agent: str = "agent") -> Learned:
 
 
 def world_model(lookahead: int, dyna: int, model: str, fixed: Fixed | None, runs: int, pairs: int,
-                agent: str = "agent") -> WorldModel:
-    """The :class:`WorldModel` of one agent's batch of ``runs`` runs.
+                agent: str = "agent", n_actions: int = 1) -> WorldModel:
+    """The :class:`WorldModel` of one agent's batch of ``runs`` runs
+    (``pairs`` = its states x its ``n_actions`` actions).
 
     ``model`` is the learner's ``model`` setting; ``fixed`` is required for
     every model but ``experience``.
@@ -147,16 +151,18 @@ def world_model(lookahead: int, dyna: int, model: str, fixed: Fixed | None, runs
     if model not in MODEL_KINDS:
         raise ConfigurationError(f"unknown model '{model}'", None, "models: " + ", ".join(MODEL_KINDS))
     kind = MODEL_KINDS[model]
-    if kind != KIND_LEARNED:
+    if kind != KIND_LEARNED and (lookahead or dyna):
         if fixed is None:
             raise ConfigurationError(f"'model {model}' needs the fixed part of the model (sign_model or "
                                      "translated_model)")
         if fixed.reward.shape[0] != pairs:
             raise ConfigurationError(f"the model holds {fixed.reward.shape[0]} (state, action) pairs; "
                                      f"'{agent}' has {pairs}")
-    learned = learned_part(runs, pairs, agent) if kind != KIND_FIXED else no_learned(runs)
+    learned = learned_part(runs, pairs, agent) if kind != KIND_FIXED and (lookahead or dyna) else no_learned(runs)
+    n_states = pairs // n_actions if lookahead else 0
     return WorldModel(int(lookahead), int(dyna), kind, fixed if fixed is not None else no_fixed(), learned,
-                      np.zeros((runs, pairs if dyna else 0), dtype=np.int64), np.zeros(runs, dtype=np.int64))
+                      np.zeros((runs, pairs if dyna else 0), dtype=np.int64), np.zeros(runs, dtype=np.int64),
+                      np.zeros((runs, n_states)))
 
 
 def food_prior(dynamics: Dynamics, world: WorldSpec) -> dict[str, dict[str, float]] | None:

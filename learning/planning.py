@@ -54,12 +54,11 @@ from semiotics.model.specs import LearnerSpec
 from semiotics.worlds.core import draw
 
 if TYPE_CHECKING:
-    from semiotics.learning.transitions import Transitions
     from semiotics.worlds.core import Observer
 
 __all__ = ["plan_values", "learn", "backups", "py_plan_values", "py_learn", "py_backups", "act_on", "after_step",
            "py_row", "py_after_step",
-           "learner_model", "SignPlanner"]
+           "learner_model", "SignPlanner", "refresh", "refresh_all"]
 
 
 # ---- compiled ----------------------------------------------------------------------
@@ -126,7 +125,7 @@ def _pair1(model: WorldModel, q: np.ndarray, r: int, p: int, n: int, acting: Act
     acc = 0.0
     for j in range(lo, hi):
         s2, prob = _outcome(model, r, p, learned, j, total)
-        acc += prob * _leaf(q, r, s2, n, acting, i)
+        acc += prob * model.leaves[r, s2]  # (max_b Q(s2, b), kept by the loop: see refresh)
     return reward + gamma * acc
 
 
@@ -170,6 +169,20 @@ def _pair3(model: WorldModel, q: np.ndarray, r: int, p: int, n: int, acting: Act
         s2, prob = _outcome(model, r, p, learned, j, total)
         acc += prob * _state2(model, q, r, s2, n, acting, i, gamma)
     return reward + gamma * acc
+
+
+@njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def refresh(model: WorldModel, q: np.ndarray, r: int, s: int, n: int, acting: Acting, i: int) -> None:
+    """Keep ``model.leaves[r, s]`` = max_b Q(s, b) after a change of Q(s, .) (a learner that looks ahead)."""
+    if model.leaves.shape[1] > 0:
+        model.leaves[r, s] = _leaf(q, r, s, n, acting, i)
+
+
+@njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+def refresh_all(model: WorldModel, q: np.ndarray, r: int, n: int, acting: Acting, i: int) -> None:
+    """``model.leaves[r]`` from run r's whole table (at the start of each chunk of steps)."""
+    for s in range(model.leaves.shape[1]):
+        model.leaves[r, s] = _leaf(q, r, s, n, acting, i)
 
 
 @njit(cache=True, _nrt=False)  # type: ignore[call-overload]
@@ -243,6 +256,7 @@ def backups(model: WorldModel, q: np.ndarray, r: int, n: int, acting: Acting, i:
                     break
             w = model.fixed.reward[p]
         q[r, p] += alpha * ((w + gamma * _leaf(q, r, s2, n, acting, i)) - q[r, p])
+        refresh(model, q, r, p // n, n, acting, i)
 
 
 # ---- plain Python (the reference's) -----------------------------------------------
@@ -394,6 +408,7 @@ def after_step(model: WorldModel, q: np.ndarray, r: int, p: int, visits: int, s2
                acting: Acting, i: int, alpha: float, gamma: float, streams: np.ndarray) -> None:
     """After the real step's update of pair p (taken ``visits`` times now): count it in the learned
     part, list it among the pairs taken, and make the Dyna backups."""
+    refresh(model, q, r, p // n, n, acting, i)
     if model.learned.keys.shape[1] > 0:
         learn(model, r, p, s2, reward)
     if model.dyna > 0:
@@ -406,13 +421,13 @@ def after_step(model: WorldModel, q: np.ndarray, r: int, p: int, visits: int, s2
 # ---- building a learner's model ------------------------------------------------------
 
 def learner_model(interpretation: Any, learner: LearnerSpec, observer: Observer,
-                  source: Transitions | None = None, mapping: Any = None) -> Fixed | None:
+                  source: Any = None, mapping: Any = None) -> Fixed | None:
     """The fixed part of a planning learner's model for ``observer``'s agent in its world.
 
     ``model signs`` and ``both``: the sign-derived dynamics
     (:func:`~semiotics.learning.models.sign_model`, the world's food density as
     the prior of unknown readings). ``model from AGENT``: ``source``, AGENT's
-    recorded transitions, translated through ``mapping`` (default: the
+    recorded :class:`~semiotics.learning.transitions.Transitions`, translated through ``mapping`` (default: the
     correspondence from AGENT to this agent, ``build_mapping``).
     ``model experience``: None (it learns everything).
 
@@ -427,9 +442,11 @@ def learner_model(interpretation: Any, learner: LearnerSpec, observer: Observer,
         return None
     if learner.model == "from":
         if source is None:
-            raise ConfigurationError(f"learner '{learner.name}' plans with the model of '{learner.model_source}': "
-                                     "give its recorded transitions (train(..., record_transitions=True))",
-                                     learner.position)
+            raise ConfigurationError(f"learner '{learner.name}' plans with the model of '{learner.model_source}', "
+                                     f"which needs {learner.model_source}'s recorded transitions: an experiment "
+                                     "block cannot give them yet", learner.position,
+                                     "in Python: semiotics.learning.planning.learner_model(..., source=transitions) "
+                                     "with train(..., record_transitions=True)")
         if source.agent != learner.model_source:
             raise ConfigurationError(f"learner '{learner.name}' plans with the model of '{learner.model_source}', "
                                      f"not of '{source.agent}'", learner.position)
@@ -495,13 +512,14 @@ class SignPlanner:
         learner = LearnerSpec("planner", lookahead=int(lookahead), model="signs")
         fixed = learner_model(interpretation, learner, self.observer)
         n_states, n_actions = self.observer.n_states, len(self.observer.actions)
-        self.model = world_model(int(lookahead), 0, "signs", fixed, 1, n_states * n_actions, agent)
+        self.model = world_model(int(lookahead), 0, "signs", fixed, 1, n_states * n_actions, agent, n_actions)
         self.acting = acting_arrays([self.observer])
         q = np.zeros((n_states, n_actions)) if table is None else np.asarray(table, dtype=np.float64)
         if q.size != n_states * n_actions or not np.isfinite(q).all():
             raise ConfigurationError(f"the table must hold {n_states} x {n_actions} finite values "
                                      f"(the states and actions of '{agent}'), not shape {q.shape}")
         self.q = np.ascontiguousarray(q.reshape(1, -1))
+        refresh_all(self.model, self.q, 0, n_actions, self.acting, 0)
         self.gamma = float(gamma)
         self.values = np.zeros((1, n_actions))
         self.rng = np.random.default_rng(seed)

@@ -303,7 +303,7 @@ def _world_model(observers: Sequence[Observer], learners: Sequence[LearnerSpec],
         return model_arrays(0, 0, "signs", no_fixed(), runs, 0)
     learner, o = planning[0], observers[0]
     return model_arrays(learner.lookahead, learner.dyna, learner.model, fixed, runs, o.n_states * len(o.actions),
-                       o.agent)
+                        o.agent, len(o.actions))
 
 
 def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,

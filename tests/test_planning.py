@@ -53,7 +53,8 @@ def _both_engines(model, agent, learner, steps, runs=2, seed=7, source=None):
         stream = PyStream(int(setup.states[r]))
         ref_world = World(observer.layout, stream, [observer.actions.moves], setup.worlds[r])
         q_ref, counts_ref = q0[r].copy(), np.zeros(q0[r].shape, dtype=np.int64)
-        plan = world_model(learner.lookahead, learner.dyna, learner.model, fixed, 1, pairs, agent)
+        plan = world_model(learner.lookahead, learner.dyna, learner.model, fixed, 1, pairs, agent,
+                           len(observer.actions))
         trace = run_reference(ref_world, observer, learner, q_ref, counts_ref, steps, 100, model=plan)
         assert trace.positions == out["positions"][r].tolist()
         assert trace.rewards == out["rewards"][r].tolist()

@@ -41,6 +41,7 @@ from semiotics.errors import DataError
 from semiotics.learning.budget import check_footprint, observer_of
 from semiotics.learning.experience import rules_transfer
 from semiotics.learning.metrics import arm_metrics
+from semiotics.learning.planning import learner_model
 from semiotics.learning.tables import load_table
 from semiotics.learning.train import Budget, Result, initial_tables, train, train_team
 from semiotics.learning.transfer import aggregate, symmetrize, transfer
@@ -184,6 +185,7 @@ class TransferPlan:
     def __init__(self, model: Model, spec: ExperimentSpec, jobs: int, interpretation: Any,
                  batch: int | None = None) -> None:
         self.model, self.spec, self.jobs = model, spec, jobs
+        self.interpretation = interpretation  # (a planning learner's sign model is built from it)
         self.pool: Any = None  # one process pool for every train() call of the experiment
         world = model.world(spec.world)
         self.world = world
@@ -255,8 +257,10 @@ class TransferPlan:
     def _train(self, observer: Observer, learner: str, runs: int, seeds: list[np.random.SeedSequence],
                start: np.ndarray | None = None, steps: int | None = None) -> Result:
         budget = Budget(steps or self.spec.steps, runs, self.spec.episode)
-        return train(observer, self.model.learner(learner), budget, seeds, start, jobs=self.jobs, executor=self.pool,
-                     progress=self.tick())
+        spec = self.model.learner(learner)
+        fixed = learner_model(self.interpretation, spec, observer) if spec.plans else None
+        return train(observer, spec, budget, seeds, start, jobs=self.jobs, executor=self.pool,
+                     progress=self.tick(), world_model=fixed)
 
     def batch(self, a: int, b: int, keep_tables: bool) -> list[dict[str, np.ndarray]]:
         """Run the runs a..b-1 of every arm."""

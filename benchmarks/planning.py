@@ -1,0 +1,81 @@
+"""Env-steps/s of the planning learners beside the plain engine, in one run.
+
+For typeB and typeA of ``examples/paper.sign`` (argmax), each arm trains
+``--runs`` runs of ``--steps`` steps (lookahead 2 a tenth of that: it is
+slow), ``--repeat`` times after one warm-up call that compiles; the median
+env-steps/s of each arm and its ratio to the plain engine's are printed with
+the machine's load. The aims: lookahead 1 at least 25% of plain, lookahead 2
+at least 10%.
+
+    python benchmarks/planning.py [--steps 20000] [--runs 4] [--repeat 5]
+
+``--profile`` adds where lookahead 1's time goes: the mean number of
+successors a pair has in the sign model and the leaf reads per step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from semiotics import load
+from semiotics.learning.planning import learner_model
+from semiotics.learning.train import Budget, train
+from semiotics.logic.inference import evaluate
+from semiotics.worlds.sensing import build_observer
+
+ARMS = {
+    "plain": {},
+    "lookahead 1": {"lookahead": 1},
+    "lookahead 2": {"lookahead": 2},
+    "dyna 5": {"dyna": 5, "model": "experience"},
+    "dyna 20": {"dyna": 20, "model": "experience"},
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument("--runs", type=int, default=4)
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--agents", default="typeB,typeA")
+    parser.add_argument("--profile", action="store_true")
+    args = parser.parse_args()
+    model = load("examples/paper.sign")
+    interp = evaluate(model)
+    world = model.world("paper")
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} ({os.cpu_count()} cores)")
+    for agent in args.agents.split(","):
+        observer = build_observer(interp, agent, world)
+        rates: dict[str, float] = {}
+        for name, settings in ARMS.items():
+            learner = replace(model.learner("greedy"), **settings)
+            fixed = learner_model(interp, learner, observer)
+            steps = args.steps // 10 if name == "lookahead 2" else args.steps
+            train(observer, learner, Budget(steps=min(steps, 1000), runs=1), seed=0, world_model=fixed)  # compile
+            times = []
+            for k in range(args.repeat):
+                start = time.perf_counter()
+                train(observer, learner, Budget(steps=steps, runs=args.runs), seed=k, world_model=fixed)
+                times.append(time.perf_counter() - start)
+            rates[name] = steps * args.runs / statistics.median(times)
+            if args.profile and name == "lookahead 1" and fixed is not None:
+                sizes = np.diff(fixed.ptr)
+                n = len(observer.actions)
+                print(f"  {agent}: {sizes.mean():.1f} successors per pair on average (max {sizes.max()}); "
+                      f"lookahead 1 reads about {n * sizes.mean() * n:.0f} table entries per step, plain reads {n}")
+        plain = rates["plain"]
+        print(f"{agent} ({observer.n_states} states), {args.runs} runs x {args.steps:,} steps "
+              f"(lookahead 2: {args.steps // 10:,}), median of {args.repeat}:")
+        for name, rate in rates.items():
+            print(f"  {name:12s} {rate:14,.0f} env-steps/s  {rate / plain:7.1%} of plain")
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
