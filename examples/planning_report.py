@@ -152,12 +152,16 @@ def _summarise(curves: dict[str, np.ndarray], seconds: dict[str, float]) -> dict
         for metric in METRICS:
             v = values[metric]
             row[metric] = {"mean": float(v.mean()), "sd": float(v.std(ddof=1))}
+            row[metric]["runs"] = v.tolist()
             if arm != "baseline":
                 # look2 has a shorter budget: its area and asymptote are compared over its own episodes
                 b = run_values(base[:, :c.shape[1]], threshold)[metric] if c.shape[1] != base.shape[1] \
                     else base_values[metric]
                 d = difference(v, b, paired=True)
                 row[metric]["diff"] = [d.mean, d.ci_low, d.ci_high, d.boot_low, d.boot_high]
+            if arm == "from_typeA":  # the transferred model against the transferred values, same sources
+                d = difference(v, run_values(curves["transfer"], threshold)[metric], paired=True)
+                row[metric]["vs_transfer"] = [d.mean, d.ci_low, d.ci_high, d.boot_low, d.boot_high]
         arms[arm] = row
     return {"threshold": threshold, "arms": arms}
 
@@ -181,6 +185,13 @@ def tables(data: dict) -> str:
                 else:
                     cells.append("")
             lines.append("| " + " | ".join(cells) + " |")
+        row = found["arms"].get("from_typeA")
+        if row is not None:
+            parts = []
+            for metric in METRICS:
+                d = row[metric]["vs_transfer"]
+                parts.append(f"{metric} {d[0]:+.1f} [{d[3]:+.1f}, {d[4]:+.1f}]")
+            lines.append(f"\nfrom_typeA - transfer (paired, same sources): {'; '.join(parts)}")
     return "\n".join(lines)
 
 
@@ -211,14 +222,17 @@ def main() -> None:
     parser.add_argument("--look2-steps", type=int, default=30_000)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "results")
+    parser.add_argument("--cycle-runs", type=int, default=5, help="runs of the back-and-forth measurement")
+    parser.add_argument("--cycle-steps", type=int, default=20_000, help="steps of the back-and-forth measurement")
     args = parser.parse_args()
     data = measure(args.runs, args.steps, args.look2_steps, args.jobs)
-    data["back_and_forth"] = back_and_forth()
+    data["back_and_forth"] = back_and_forth(args.cycle_runs, args.cycle_steps)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "planning.json").write_text(json.dumps(data, indent=1))
     figures(data, args.out)
     print(tables(data))
-    print("back and forth (typeB argmax, 5 runs of 20,000 steps, the last 10,000):", data["back_and_forth"])
+    print(f"back and forth (typeB argmax, {args.cycle_runs} runs of {args.cycle_steps:,} steps, the second half):",
+          json.dumps(data["back_and_forth"]))
     print(f"load average at the end: {data['load']}")
 
 

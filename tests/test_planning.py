@@ -272,3 +272,43 @@ def test_the_sign_planner_validates_its_inputs():
     with pytest.raises(ConfigurationError, match="mask"):
         planner([0, 0, 0, 0, 0], np.zeros(5, dtype=np.int8))
     assert planner([0, 2, 2, 2, 2], np.array([0, 0, 0, 1, 0])) == 3
+
+
+# ---- the measurement and the benchmark run -------------------------------------------
+
+def test_the_planning_report_runs_and_pairs_its_arms(tmp_path, capsys, monkeypatch):
+    import json
+    import runpy
+    import sys
+
+    from tests.conftest import ROOT
+
+    monkeypatch.setattr(sys, "argv", ["planning_report.py", "--runs", "2", "--steps", "2000", "--look2-steps", "1000",
+                                      "--cycle-runs", "1", "--cycle-steps", "1000", "--out", str(tmp_path)])
+    runpy.run_path(str(ROOT / "examples" / "planning_report.py"), run_name="__main__")
+    out = capsys.readouterr().out
+    data = json.loads((tmp_path / "planning.json").read_text())
+    assert set(data["cases"]) == {"typeB argmax", "typeB softmax", "typeA argmax", "typeA softmax"}
+    arms = data["cases"]["typeB argmax"]["arms"]
+    assert set(arms) == {"baseline", "transfer", "look1", "look2", "signs_only", "dyna5", "dyna20", "from_typeA"}
+    assert arms["look2"]["episodes"] == 1 and arms["look1"]["episodes"] == 2
+    # inference alone eats what it sees: far more in episode 1 than the learner, run by run
+    assert min(arms["signs_only"]["jumpstart"]["runs"]) > max(arms["baseline"]["jumpstart"]["runs"])
+    assert "vs_transfer" in arms["from_typeA"]["total"] and "from_typeA - transfer" in out
+    assert (tmp_path / "planning_typeB_argmax.png").is_file()
+    assert set(data["back_and_forth"]) == {"greedy", "look1", "look2", "signs_only"}
+
+
+def test_the_planning_benchmark_runs(capsys, monkeypatch):
+    import runpy
+    import sys
+
+    from tests.conftest import ROOT
+
+    monkeypatch.setattr(sys, "argv", ["planning.py", "--steps", "2000", "--runs", "1", "--repeat", "1",
+                                      "--agents", "typeB", "--profile"])
+    runpy.run_path(str(ROOT / "benchmarks" / "planning.py"), run_name="__main__")
+    out = capsys.readouterr().out
+    for arm in ("plain", "lookahead 1", "lookahead 2", "dyna 5", "dyna 20"):
+        assert f"  {arm} " in out
+    assert "load average before" in out and "of plain" in out
