@@ -312,3 +312,15 @@ def test_the_planning_benchmark_runs(capsys, monkeypatch):
     for arm in ("plain", "lookahead 1", "lookahead 2", "dyna 5", "dyna 20"):
         assert f"  {arm} " in out
     assert "load average before" in out and "of plain" in out
+
+
+def test_an_experiment_with_a_model_from_another_agent_is_refused_before_it_runs(tmp_path):
+    from semiotics.learning.experiment import run_experiment
+    from tests.conftest import ROOT
+
+    text = (f'include "{ROOT / "examples" / "planning.sign"}"\n'
+            "experiment bad { world paper; source typeA with greedy; target typeB with from_typeA; steps 1000; runs 1 }\n")
+    model = load(text)
+    with pytest.raises(ConfigurationError, match="recorded transitions") as err:
+        run_experiment(model, "bad", runs=1, steps=100, episode=100)
+    assert err.value.position is not None and err.value.position.line == 25

@@ -202,6 +202,9 @@ class TransferPlan:
         self.target_seeds = run_seeds(phase_seed(spec.seed, 1), spec.runs)
         self.compare_seeds = [run_seeds(phase_seed(spec.seed, 2 + j), spec.runs) for j in range(len(spec.compare))]
         self.target_init = model.learner(spec.target.learner)
+        for arm in (spec.source, spec.target, *spec.compare):  # before any run: a model this block cannot build
+            if model.learner(arm.learner).plans and model.learner(arm.learner).model == "from":
+                learner_model(interpretation, model.learner(arm.learner), self.target_obs)  # (raises)
         self.shared: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # q, counts, curves
         self.on_steps: Callable[[int], None] | None = None
 
