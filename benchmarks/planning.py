@@ -1,10 +1,11 @@
 """Env-steps/s of the planning learners beside the plain engine, in one run.
 
-For typeB and typeA of ``examples/paper.sign`` (argmax), each arm trains
-``--runs`` runs of ``--steps`` steps (lookahead 2 a tenth of that: it is
-slow), ``--repeat`` times after one warm-up call that compiles; the median
-env-steps/s of each arm and its ratio to the plain engine's are printed with
-the machine's load. The aims: lookahead 1 at least 25% of plain, lookahead 2
+For typeB and typeA of ``examples/paper.sign`` (argmax), each arm runs the
+compiled loop (``run_engine``: the worlds and tables are made before the
+clock starts) for ``--runs`` runs of ``--steps`` steps (lookahead 2 a tenth
+of that: it is slow), ``--repeat`` times after one warm-up call that
+compiles; the median env-steps/s of each arm and its ratio to the plain
+engine's are printed with the machine's load. The aims: lookahead 1 at least 25% of plain, lookahead 2
 at least 10%.
 
     python benchmarks/planning.py [--steps 20000] [--runs 4] [--repeat 5]
@@ -25,8 +26,9 @@ import numpy as np
 
 from semiotics import load
 from semiotics.learning.planning import learner_model
-from semiotics.learning.train import Budget, train
+from semiotics.learning.train import Setup, initial_tables, prepare_runs, run_engine
 from semiotics.logic.inference import evaluate
+from semiotics.worlds.rng import run_seeds
 from semiotics.worlds.sensing import build_observer
 
 ARMS = {
@@ -57,18 +59,24 @@ def main() -> None:
             learner = replace(model.learner("greedy"), **settings)
             fixed = learner_model(interp, learner, observer)
             steps = args.steps // 10 if name == "lookahead 2" else args.steps
-            train(observer, learner, Budget(steps=min(steps, 1000), runs=1), seed=0, world_model=fixed)  # compile
             times = []
-            for k in range(args.repeat):
-                start = time.perf_counter()
-                train(observer, learner, Budget(steps=steps, runs=args.runs), seed=k, world_model=fixed)
-                times.append(time.perf_counter() - start)
+            for k in range(args.repeat + 1):  # the first call compiles: not timed
+                seeds = run_seeds(k, args.runs)
+                setup = prepare_runs(observer, learner, seeds)
+                setup = Setup(observer, learner, setup.worlds, setup.states, fixed)
+                q = initial_tables(learner, observer.n_states, len(observer.actions), seeds)
+                counts = np.zeros(q.shape, dtype=np.int64)
+                start = time.perf_counter()  # the loop alone: worlds and tables are made before
+                run_engine(setup, q, counts, steps if k else min(steps, 1000), 1000)
+                if k:
+                    times.append(time.perf_counter() - start)
             rates[name] = steps * args.runs / statistics.median(times)
             if args.profile and name == "lookahead 1" and fixed is not None:
                 sizes = np.diff(fixed.ptr)
                 n = len(observer.actions)
                 print(f"  {agent}: {sizes.mean():.1f} successors per pair on average (max {sizes.max()}); "
-                      f"lookahead 1 reads about {n * sizes.mean() * n:.0f} table entries per step, plain reads {n}")
+                      f"per step lookahead 1 reads about {n * sizes.mean():.0f} leaf values, lookahead 2 about "
+                      f"{(n * sizes.mean()) ** 2:.0f}; plain reads {n} table entries")
         plain = rates["plain"]
         print(f"{agent} ({observer.n_states} states), {args.runs} runs x {args.steps:,} steps "
               f"(lookahead 2: {args.steps // 10:,}), median of {args.repeat}:")

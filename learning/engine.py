@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from semiotics.learning.models import WorldModel
-from semiotics.learning.planning import act_on, after_step, refresh_all
+from semiotics.learning.planning import after_step, plan_values, refresh_all
 from semiotics.learning.policy import Acting, Policy, best, choose
 from semiotics.worlds.core import Sensing, Worlds, observe, step, step_one
 
@@ -323,7 +323,9 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
     n = acting.n_actions[0]
     moves = acting.moves[0]
     sarsa, alpha, gamma, arrival = policy.sarsa[0], policy.alpha[0], policy.gamma[0], sensing.arrival[0]
-    values = np.zeros((q.shape[0], n))  # a planning learner's values of the actions (planning.act_on)
+    values = np.zeros((q.shape[0], n))  # a planning learner's values of the actions
+    planning = model.lookahead > 0
+    modelling = planning or model.dyna > 0 or model.learned.keys.shape[1] > 0
     for r in range(q.shape[0]):
         grid, free, n_free = worlds.grids[r], worlds.free[r], worlds.n_free[r]
         agent = worlds.agents[r, 0]
@@ -332,16 +334,23 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
         food = traces.food[r, 0]
         slots = record.slots[r, 0]
         new = 0
-        refresh_all(model, q, r, n, acting, 0)  # (a planning learner's leaves; nothing otherwise)
+        if planning:
+            refresh_all(model, q, r, n, acting, 0)  # (the lookahead's leaves)
         for t in range(first, last):
             if not sarsa:
-                over, row = act_on(model, q, r, s, n, acting, 0, gamma, values)
-                a = choose(over, r, row, 0, s, policy, acting, streams, weights)
+                if planning:  # (choose over the lookahead's values: planning.plan_values)
+                    plan_values(model, q, r, s, n, acting, 0, gamma, values)
+                    a = choose(values, r, 0, 0, s, policy, acting, streams, weights)
+                else:
+                    a = choose(q, r, s * n, 0, s, policy, acting, streams, weights)
             agent, reward = step_one(grid, free, n_free, agent, moves[a], streams, r)
             s2 = observe(grid, agent, sensing, 0) + reward * arrival
             if sarsa:
-                over, row = act_on(model, q, r, s2, n, acting, 0, gamma, values)
-                a2 = choose(over, r, row, 0, s2, policy, acting, streams, weights)
+                if planning:
+                    plan_values(model, q, r, s2, n, acting, 0, gamma, values)
+                    a2 = choose(values, r, 0, 0, s2, policy, acting, streams, weights)
+                else:
+                    a2 = choose(q, r, s2 * n, 0, s2, policy, acting, streams, weights)
                 value = q[r, s2 * n + a2]
             else:
                 a2 = 0
@@ -349,7 +358,8 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
             k = s * n + a
             q[r, k] += alpha * ((reward + gamma * value) - q[r, k])
             counts[r, k] += 1
-            after_step(model, q, r, k, counts[r, k], s2, reward, n, acting, 0, alpha, gamma, streams)
+            if modelling:  # (a planning learner: its model and Dyna backups, planning.after_step)
+                after_step(model, q, r, k, counts[r, k], s2, reward, n, acting, 0, alpha, gamma, streams)
             food[t // episode] += reward
             if counting:
                 new += note(slots, (k * n_states + s2) * 2 + reward)
