@@ -56,7 +56,7 @@ from semiotics.worlds.core import draw
 if TYPE_CHECKING:
     from semiotics.worlds.core import Observer
 
-__all__ = ["plan_values", "learn", "backups", "py_plan_values", "py_learn", "py_backups", "act_on", "after_step",
+__all__ = ["plan_values", "learn", "backups", "py_plan_values", "py_learn", "py_backups", "after_step",
            "py_row", "py_after_step",
            "learner_model", "SignPlanner", "refresh", "refresh_all"]
 
@@ -391,17 +391,6 @@ def py_after_step(model: WorldModel | None, q: np.ndarray, p: int, visits: int, 
 
 
 # ---- the loop's two calls -----------------------------------------------------------
-
-@njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
-def act_on(model: WorldModel, q: np.ndarray, r: int, s: int, n: int, acting: Acting, i: int, gamma: float,
-           values: np.ndarray) -> tuple[np.ndarray, int]:
-    """What the policy chooses over in state s: (values, 0), Q_D(s, .) written there, when the learner
-    looks ahead; (q, s * n), its own row, when it does not."""
-    if model.lookahead == 0:
-        return q, s * n
-    plan_values(model, q, r, s, n, acting, i, gamma, values)
-    return values, 0
-
 
 @njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
 def after_step(model: WorldModel, q: np.ndarray, r: int, p: int, visits: int, s2: int, reward: int, n: int,
