@@ -32,6 +32,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from semiotics.learning.models import WorldModel
+from semiotics.learning.planning import after_step, plan_values, refresh_all
 from semiotics.learning.policy import Acting, Policy, best, choose
 from semiotics.learning.policy import unsigned as _u
 from semiotics.worlds.core import Sensing, Worlds, observe, step, step_one
@@ -258,8 +260,12 @@ def begin(tables: Tables, worlds: Worlds, sensing: Sensing, policy: Policy, acti
 
 @njit(cache=True)
 def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, policy: Policy,
-            carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record) -> None:
+            carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record,
+            model: WorldModel) -> None:
     """Run steps ``first`` .. ``last - 1`` of every run, in place (call :func:`begin` once before).
+
+    ``model``: the world model of a planning learner (one agent alone,
+    :mod:`semiotics.learning.planning`), or one with lookahead and dyna 0.
 
     A share point falls between two calls (:func:`share`). This function
     only allocates the loop's scratch arrays: the loop itself
@@ -273,8 +279,9 @@ def advance(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, po
     weights = np.empty(acting.moves.shape[1])  # softmax scratch
     block = np.empty((m, BLOCK if record.slots.shape[2] > 0 else 0), dtype=np.int64)  # keys not yet counted
     if m == 1:
+        values = np.zeros((tables.q.shape[0], acting.moves.shape[1]))  # a planning learner's action values
         _advance_one(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record, weights,
-                     block)
+                     block, model, values)
     else:
         _advance_many(tables, worlds, sensing, acting, policy, carry, first, last, episode, traces, record, weights,
                       np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64),
@@ -352,7 +359,7 @@ def share(tables: Tables, acting: Acting, sharing: Sharing) -> None:
 @njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Acting, policy: Policy,
                  carry: Carry, first: int, last: int, episode: int, traces: Traces, record: Record,
-                 weights: np.ndarray, blocks: np.ndarray) -> None:
+                 weights: np.ndarray, blocks: np.ndarray, model: WorldModel, values: np.ndarray) -> None:
     """:func:`advance` for a world of one agent: the settings read once, the step of one agent."""
     q, counts = tables.q, tables.counts
     trace = traces.positions.shape[2] > 0
@@ -363,6 +370,8 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
     moves = acting.moves[0]
     sarsa, alpha, gamma, arrival = policy.sarsa[0], policy.alpha[0], policy.gamma[0], sensing.arrival[0]
     block = blocks[0]  # the keys not yet counted
+    planning = model.lookahead > 0
+    modelling = planning or model.dyna > 0 or model.learned.keys.shape[1] > 0
     for r in range(q.shape[0]):
         grid, free, n_free = worlds.grids[r], worlds.free[r], worlds.n_free[r]
         agent = worlds.agents[r, 0]
@@ -373,13 +382,23 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
         new = 0
         held = 0
         episode_at, left = first // episode, episode - first % episode  # (no division per step)
+        if planning:
+            refresh_all(model, q, r, n, acting, 0)  # (the lookahead's leaves)
         for t in range(first, last):
             if not sarsa:
-                a = choose(q, r, s * n, 0, s, policy, acting, streams, weights)
+                if planning:  # (choose over the lookahead's values: planning.plan_values)
+                    plan_values(model, q, r, s, n, acting, 0, gamma, values)
+                    a = choose(values, r, 0, 0, s, policy, acting, streams, weights)
+                else:
+                    a = choose(q, r, s * n, 0, s, policy, acting, streams, weights)
             agent, reward = step_one(grid, free, n_free, agent, moves[a], streams, r)
             s2 = observe(grid, agent, sensing, 0) + reward * arrival
             if sarsa:
-                a2 = choose(q, r, s2 * n, 0, s2, policy, acting, streams, weights)
+                if planning:
+                    plan_values(model, q, r, s2, n, acting, 0, gamma, values)
+                    a2 = choose(values, r, 0, 0, s2, policy, acting, streams, weights)
+                else:
+                    a2 = choose(q, r, s2 * n, 0, s2, policy, acting, streams, weights)
                 value = q[r, s2 * n + a2]
             else:
                 a2 = 0
@@ -387,6 +406,8 @@ def _advance_one(tables: Tables, worlds: Worlds, sensing: Sensing, acting: Actin
             k = s * n + a
             q[_u(r), _u(k)] += alpha * ((reward + gamma * value) - q[_u(r), _u(k)])
             counts[_u(r), _u(k)] += 1
+            if modelling:  # (a planning learner: its model and Dyna backups, planning.after_step)
+                after_step(model, q, r, k, counts[r, k], s2, reward, n, acting, 0, alpha, gamma, streams)
             food[episode_at] += reward
             left -= 1
             if left == 0:

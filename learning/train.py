@@ -49,6 +49,8 @@ import numpy as np
 
 from semiotics.errors import ConfigurationError, DataError
 from semiotics.learning.engine import Carry, Record, Sharing, Tables, Traces, advance, begin, no_record, share
+from semiotics.learning.models import Fixed, WorldModel, no_fixed
+from semiotics.learning.models import world_model as model_arrays
 from semiotics.learning.policy import acting_arrays, policy_arrays
 from semiotics.learning.transitions import (
     Transitions,
@@ -218,6 +220,7 @@ class Setup:
     learners: tuple[LearnerSpec, ...]
     worlds: list[Generated]
     states: np.ndarray  # uint64 stream state of each run after world generation
+    fixed: Fixed | None = None  # a planning learner's fixed world model (semiotics.learning.models)
 
     @property
     def observer(self) -> Observer:
@@ -231,7 +234,7 @@ class Setup:
 
     def part(self, a: int, b: int) -> Setup:
         """Runs ``a`` .. ``b - 1`` of the batch."""
-        return Setup(self.observers, self.learners, self.worlds[a:b], self.states[a:b])
+        return Setup(self.observers, self.learners, self.worlds[a:b], self.states[a:b], self.fixed)
 
 
 def prepare_runs(observer: Observer | Sequence[Observer], learner: LearnerSpec | Sequence[LearnerSpec],
@@ -263,8 +266,11 @@ CHUNK_ENV_STEPS = 4_000_000
 def run_team_engine(observers: Sequence[Observer], learners: Sequence[LearnerSpec], worlds: Worlds,
                     q: np.ndarray, counts: np.ndarray, steps: int, episode: int, record: bool = False,
                     sharing: Sharing | None = None, on_chunk: Callable[[int], None] | None = None,
-                    transitions: list[Record] | None = None) -> Traces:
+                    transitions: list[Record] | None = None, fixed: Fixed | None = None) -> Traces:
     """Run the compiled loop on packed tables ``q``/``counts`` (R, total), in place.
+
+    A planning learner (``plan ...``, one agent alone) plans with ``fixed``
+    (:mod:`semiotics.learning.models`) and what it learns in the loop.
 
     The loop runs in chunks of steps; between chunks Python answers signals
     (Ctrl-C) and ``on_chunk`` is called with the steps done so far. With
@@ -279,6 +285,7 @@ def run_team_engine(observers: Sequence[Observer], learners: Sequence[LearnerSpe
     trace = steps if record else 0
     traces = Traces(np.zeros((runs, m, -(-steps // episode)), dtype=np.int64),
                     np.zeros((runs, m, trace), dtype=np.int64), np.zeros((runs, m, trace), dtype=np.int64))
+    planner = _world_model(observers, learners, runs, fixed)
     begin(tables, worlds, seeing, policy, acting, carry)
     chunk = max(1, CHUNK_ENV_STEPS // max(1, runs * m))
     if transitions is not None:
@@ -296,7 +303,7 @@ def run_team_engine(observers: Sequence[Observer], learners: Sequence[LearnerSpe
             if transitions is not None:
                 counted = ensure_room(counted, last - at)
                 stop = min(last, at + room(counted))
-            advance(tables, worlds, seeing, acting, policy, carry, at, stop, episode, traces, counted)
+            advance(tables, worlds, seeing, acting, policy, carry, at, stop, episode, traces, counted, planner)
             at = stop
         if sharing is not None and every and last % every == 0 and last < steps:
             share(tables, acting, sharing)
@@ -305,6 +312,20 @@ def run_team_engine(observers: Sequence[Observer], learners: Sequence[LearnerSpe
     if transitions is not None:
         transitions.append(counted)
     return traces
+
+
+def _world_model(observers: Sequence[Observer], learners: Sequence[LearnerSpec], runs: int,
+                 fixed: Fixed | None) -> WorldModel:
+    """The loop's world model: a planning learner's, or one that plans nothing."""
+    planning = [x for x in learners if x.plans]
+    if planning and len(learners) > 1:
+        raise ConfigurationError(f"learner '{planning[0].name}' plans with a world model, which only an agent "
+                                 "alone in its world can do for now", planning[0].position)
+    if not planning:
+        return model_arrays(0, 0, "signs", no_fixed(), runs, 0)
+    learner, o = planning[0], observers[0]
+    return model_arrays(learner.lookahead, learner.dyna, learner.model, fixed, runs, o.n_states * len(o.actions),
+                        o.agent, len(o.actions))
 
 
 def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, episode: int,
@@ -322,7 +343,7 @@ def run_engine(setup: Setup, q: np.ndarray, counts: np.ndarray, steps: int, epis
     worlds = world_arrays(setup.worlds, setup.states)
     flat_q, flat_counts = q.reshape(runs, -1), counts.reshape(runs, -1)
     traces = run_team_engine(setup.observers, setup.learners, worlds, flat_q, flat_counts, steps, episode,
-                             record, on_chunk=on_chunk, transitions=transitions)
+                             record, on_chunk=on_chunk, transitions=transitions, fixed=setup.fixed)
     if not np.shares_memory(flat_q, q):  # (a table that was not contiguous)
         q[...] = flat_q.reshape(q.shape)
         counts[...] = flat_counts.reshape(counts.shape)
@@ -389,6 +410,7 @@ def train(
     progress: Callable[[int], None] | None = None,
     executor: Executor | None = None,
     record_transitions: bool = False,
+    world_model: Fixed | None = None,
 ) -> Result:
     """Train ``budget.runs`` independent learners of one agent for ``budget.steps`` steps each.
 
@@ -417,6 +439,10 @@ def train(
     record_transitions
         Also count every run's transitions (``Result.transitions``); the
         tables and food are the same either way.
+    world_model
+        For a learner that plans with ``model signs``, ``both`` or ``from
+        AGENT``, the fixed part of its model
+        (:func:`semiotics.learning.planning.learner_model` builds it).
 
     Returns
     -------
@@ -450,6 +476,9 @@ def train(
     else:
         q = _check_initial(np.asarray(initial_table), observer, runs)
     setup = prepare_runs(observer, learner, seeds)
+    if learner.plans:
+        _world_model([observer], [learner], 1, world_model)  # (checked before the pool starts)
+        setup = Setup(setup.observers, setup.learners, setup.worlds, setup.states, world_model)
     counts = np.zeros(q.shape, dtype=np.int64)
     food = np.zeros((runs, budget.episodes), dtype=np.int64)
     chunks = _chunks(runs, jobs)
