@@ -67,6 +67,7 @@ nav:
       - Meaning: results/meaning.md
       - Personal meaning: results/personal_meaning.md
       - World-model quality: results/world-model.md
+      - Planning over signs: results/planning.md
       - How far transfer carries: results/transfer.md
       - Several agents: results/team.md
       - Open questions: results/questions.md
@@ -76,6 +77,7 @@ nav:
       - The sign model: explanation/signs.md
       - Interpretations of the paper: explanation/interpretations.md
       - The world model: explanation/world-model.md
+      - Planning over signs: explanation/planning.md
       - Design: explanation/design.md
       - Layout: explanation/layout.md
       - Performance: explanation/performance.md
