@@ -17,6 +17,7 @@ successors a pair has in the sign model and the leaf reads per step.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import time
@@ -26,7 +27,7 @@ import numpy as np
 
 from semiotics import load
 from semiotics.learning.planning import learner_model
-from semiotics.learning.train import Setup, initial_tables, prepare_runs, run_engine
+from semiotics.learning.train import initial_tables, prepare_runs, run_engine
 from semiotics.logic.inference import evaluate
 from semiotics.worlds.rng import run_seeds
 from semiotics.worlds.sensing import build_observer
@@ -63,7 +64,7 @@ def main() -> None:
             for k in range(args.repeat + 1):  # the first call compiles: not timed
                 seeds = run_seeds(k, args.runs)
                 setup = prepare_runs(observer, learner, seeds)
-                setup = Setup(observer, learner, setup.worlds, setup.states, fixed)
+                setup = dataclasses.replace(setup, fixed=fixed)
                 q = initial_tables(learner, observer.n_states, len(observer.actions), seeds)
                 counts = np.zeros(q.shape, dtype=np.int64)
                 start = time.perf_counter()  # the loop alone: worlds and tables are made before

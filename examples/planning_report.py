@@ -31,6 +31,7 @@ curves' figures and prints the tables (Markdown).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import time
@@ -119,7 +120,7 @@ def back_and_forth(runs: int = 5, steps: int = 20_000, seed: int = 2100) -> dict
     """Why lookahead stalls, measured: the share of the last half of the steps in which the agent
     steps back to the cell it left the step before (t-2 == t, t-1 elsewhere), and food per
     1000 steps there, for typeB argmax (baseline, look1, look2, signs_only), ``runs`` runs."""
-    from semiotics.learning.train import Setup, prepare_runs, run_engine
+    from semiotics.learning.train import prepare_runs, run_engine
 
     model = load(ROOT / "examples" / "planning.sign")
     interp = evaluate(model)
@@ -129,7 +130,7 @@ def back_and_forth(runs: int = 5, steps: int = 20_000, seed: int = 2100) -> dict
         learner = model.learner(arm)
         seeds = run_seeds(seed, runs)
         setup = prepare_runs(observer, learner, seeds)
-        setup = Setup(observer, learner, setup.worlds, setup.states, learner_model(interp, learner, observer))
+        setup = dataclasses.replace(setup, fixed=learner_model(interp, learner, observer))
         q = initial_tables(learner, observer.n_states, len(observer.actions), seeds)
         counts = np.zeros(q.shape, dtype=np.int64)
         traced = run_engine(setup, q, counts, steps, 1000, record=True)
