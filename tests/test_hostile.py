@@ -292,3 +292,31 @@ def test_a_read_only_output_file_is_not_replaced_for_a_user(shared):
     lines = [line for line in err.splitlines() if line.strip()]
     assert code == 1 and len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err, err
     assert target.read_text() == "mine\n"
+
+
+# ---- third pass (a red-team review of main) ----------------------------------------------
+
+@pytest.mark.parametrize("body", [
+    "a(?w), b(?x), c(?y), d(?v), ?w + ?x + ?y + ?v < 0",  # the last atom's rows all fail the test
+    "a(?w), b(?x), c(?y), ?s = ?w + ?x + ?y, ?s < 0, d(?v)",  # an assignment fails before the last atom
+])
+def test_the_time_budget_binds_in_a_join_that_derives_nothing(tmp_path, body):
+    facts = "\n".join(f"{r}({i})." for r in "abcd" for i in range(150))
+    path = write(tmp_path / "cross.sign", facts + f"\nz(?w) :- {body}.\n")
+    code, _, err, took = semiotics("check", path, "--max-seconds", "1")
+    line = first_error(err, path)
+    assert code == 1 and ":601:1: error: evaluation took more than max_seconds=1 s" in line
+    # Startup (about half a second on an idle machine) + the budget + one look at the clock.
+    assert took < 1 + 3 * _startup(), (took, _startup())
+
+
+_STARTUP: list[float] = []
+
+
+def _startup() -> float:
+    """Seconds ``semiotics check`` takes on a trivial file here and now (the machine may be loaded)."""
+    if not _STARTUP:
+        with tempfile.TemporaryDirectory() as folder:
+            path = write(Path(folder) / "one.sign", "a(1).\n")
+            _STARTUP.append(max(semiotics("check", path)[3], 0.3))
+    return _STARTUP[0]

@@ -93,6 +93,9 @@ DEFAULT_MAX_FACTS = 5_000_000
 
 #: Candidates a plan may add between two looks at the clock.
 _CHUNK = 1 << 16
+#: Rows a plan may match (kept or not) between two looks at the clock: a join
+#: that derives nothing still looks at it, within a fraction of a second.
+_WORK = 1 << 14
 
 
 class _Clock:
@@ -139,6 +142,15 @@ class _Budget:
         self.plan: Plan | None = None
         self.known: set[Row] = set()
         self.pending: set[Row] | frozenset[Row] = frozenset()
+        self.work = 0  # rows matched so far (see look)
+        self.next_look = _WORK
+
+    def look(self) -> None:
+        """Called when ``work`` passes ``next_look``: look at the clock (rows
+        matched count as work whether or not they yield a candidate)."""
+        self.next_look = self.work + _WORK
+        if self.clock is not None and self.plan is not None:
+            self.clock.check(self.plan.clause)
 
     def reset(self, used: int, plan: Plan, known: set[Row], pending: set[Row] | frozenset[Row]) -> None:
         """Start a plan's run in a round with ``used`` facts so far."""
@@ -274,7 +286,7 @@ def _run_plan(
             if op.key is None:
                 if last:
                     return _bulk_scan(source, tail(level), acc, budget, level == 0)
-                return _scan(source, make(level + 1), check, level == 0)
+                return _scan(source, make(level + 1), check, level == 0, budget)
             get_bucket = _group(source, op.key_positions).get
         else:
             relation = db.relation(op.predicate, op.arity)
@@ -284,19 +296,19 @@ def _run_plan(
                     get_range = _range_getter(column, op.range.op)
                     if last:
                         return _bulk_lookup(get_range, op.range.value, tail(level), acc, budget)
-                    return _lookup(get_range, op.range.value, make(level + 1), check)
+                    return _lookup(get_range, op.range.value, make(level + 1), check, budget)
                 check = _both(op.range.test, check)
                 if last:
                     return _bulk_scan(relation.rows, tail(level, op.range.test), acc, budget, level == 0)
-                return _scan(relation.rows, make(level + 1), check, level == 0)
+                return _scan(relation.rows, make(level + 1), check, level == 0, budget)
             if op.key is None:
                 if last:
                     return _bulk_scan(relation.rows, tail(level), acc, budget, level == 0)
-                return _scan(relation.rows, make(level + 1), check, level == 0)
+                return _scan(relation.rows, make(level + 1), check, level == 0, budget)
             get_bucket = relation.index(op.key_positions).get
         if last:
             return _bulk_lookup(get_bucket, op.key, tail(level), acc, budget)
-        return _lookup(get_bucket, op.key, make(level + 1), check)
+        return _lookup(get_bucket, op.key, make(level + 1), check, budget)
 
     def tail(level: int, first_test: Callable[[Row], bool] | None = None) -> Callable[[Iterable[Row]], Iterable[Row]]:
         """Rows matched by the last atom -> head facts: its checks, then each
@@ -432,6 +444,9 @@ def _batched_join(
                 extend(apply(chain.from_iterable([map(r.__add__, get(key(r), _NO_ROWS)) for r in batch])))
             if len(acc) > budget.cap:
                 budget.over(acc)
+            budget.work += len(batch)
+            if budget.work > budget.next_look:
+                budget.look()
     return run
 
 
@@ -470,7 +485,8 @@ def _assign(
 
 
 def _scan(
-    rows: list[Row], nxt: Callable[[Row], None], check: Callable[[Row], bool] | None, first: bool
+    rows: list[Row], nxt: Callable[[Row], None], check: Callable[[Row], bool] | None, first: bool,
+    budget: _Budget,
 ) -> Callable[[Row], None]:
     if first:  # the row so far is (): the matched tuple is the row
         if check is None:
@@ -483,21 +499,28 @@ def _scan(
             for t in filter(check, rows):
                 nxt(t)
         return run0_checked
+    # Deeper levels count the rows they match as work (see _Budget.look).
     if check is None:
         def run(row: Row) -> None:
             for t in rows:
                 nxt(row + t)
+            budget.work += len(rows)
+            if budget.work > budget.next_look:
+                budget.look()
         return run
 
     def run_checked(row: Row) -> None:
         for r in filter(check, map(row.__add__, rows)):
             nxt(r)
+        budget.work += len(rows)
+        if budget.work > budget.next_look:
+            budget.look()
     return run_checked
 
 
 def _lookup(
     get: Callable[[Key], list[Row] | None], key: Callable[[Row], Key], nxt: Callable[[Row], None],
-    check: Callable[[Row], bool] | None,
+    check: Callable[[Row], bool] | None, budget: _Budget,
 ) -> Callable[[Row], None]:
     if check is None:
         def run(row: Row) -> None:
@@ -505,6 +528,9 @@ def _lookup(
             if bucket is not None:
                 for t in bucket:
                     nxt(row + t)
+                budget.work += len(bucket)
+                if budget.work > budget.next_look:
+                    budget.look()
         return run
 
     def run_checked(row: Row) -> None:
@@ -512,6 +538,9 @@ def _lookup(
         if bucket is not None:
             for r in filter(check, map(row.__add__, bucket)):
                 nxt(r)
+            budget.work += len(bucket)
+            if budget.work > budget.next_look:
+                budget.look()
     return run_checked
 
 
@@ -669,6 +698,9 @@ def _bulk_scan(
         extend(apply(rows if first else map(row.__add__, rows)))
         if len(acc) > budget.cap:
             budget.over(acc)
+        budget.work += len(rows)
+        if budget.work > budget.next_look:
+            budget.look()
     return run
 
 
@@ -684,6 +716,9 @@ def _bulk_lookup(
             extend(apply(map(row.__add__, bucket)))
             if len(acc) > budget.cap:
                 budget.over(acc)
+            budget.work += len(bucket)
+            if budget.work > budget.next_look:
+                budget.look()
     return run
 
 
