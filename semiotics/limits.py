@@ -87,6 +87,9 @@ class Limits:
         How deeply operators may nest in one arithmetic expression: operators
         bind to the left, so the chain ``?a + ?b + ?c`` nests 2 deep (as
         ``(?a + ?b) + ?c``), and ``- - ?a`` nests 2 deep.
+    max_body_literals
+        Literals (atoms, negations, comparisons, aggregates) in one rule's
+        body, or in one aggregate's body: a plan joins them one after another.
     max_table_entries
         Entries (states x actions) of one agent's Q-table.
     max_memory
@@ -130,6 +133,7 @@ class Limits:
     max_rounds: int = 100_000
     max_seconds: int = 60
     max_expression_depth: int = 100
+    max_body_literals: int = 100
     max_table_entries: int = 100_000_000
     max_memory: int = 0  # 0: half the machine's memory (see __post_init__)
     max_meaning_states: int = 25_000_000

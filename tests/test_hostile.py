@@ -320,3 +320,22 @@ def _startup() -> float:
             path = write(Path(folder) / "one.sign", "a(1).\n")
             _STARTUP.append(max(semiotics("check", path)[3], 0.3))
     return _STARTUP[0]
+
+
+@pytest.mark.parametrize("rule", [
+    "z(?x0) :- " + ", ".join(f"a(?x{i})" for i in range(600)) + ".",
+    "z(?n) :- a(?y), ?n = count : { " + ", ".join(f"a(?x{i})" for i in range(600)) + " }.",
+])
+def test_a_rule_with_hundreds_of_literals_is_refused_at_the_limit(tmp_path, rule):
+    path = write(tmp_path / "long.sign", f"a(1).\n{rule}\n")
+    code, _, err, _ = semiotics("check", path)
+    line = first_error(err, path)
+    assert code == 1 and "literals in its body, above the limit max_body_literals = 100" in line
+    assert "SEMIOTICS_MAX_BODY_LITERALS=N" in err
+
+
+def test_a_rule_at_the_body_limit_is_evaluated(tmp_path):
+    rule = "z(?x0) :- " + ", ".join(f"a(?x{i})" for i in range(100)) + "."
+    path = write(tmp_path / "long.sign", f"a(1).\n{rule}\nquery z(?v).\n")
+    code, out, err, _ = semiotics("query", path, "z(?v)")
+    assert code == 0 and "1" in out, err

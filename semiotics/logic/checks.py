@@ -34,6 +34,7 @@ from semiotics.grammar.syntax import (
     Var,
     expression_variables,
 )
+from semiotics.limits import current_limits, how_to_raise
 from semiotics.logic.order import components_in_order, shortest_path
 from semiotics.positions import Position
 
@@ -200,6 +201,38 @@ def local_variables(clause: Clause, index: int) -> set[str]:
         else:
             elsewhere.update(other.variables())
     return set(literal.atom.variables()) - elsewhere
+
+
+def check_body_size(clause: Clause) -> None:
+    """Raise when ``clause``'s body, or an aggregate's, has more literals than ``max_body_literals``.
+
+    The error is at the first literal past the limit.
+
+    Examples
+    --------
+    >>> from semiotics.grammar.parser import parse
+    >>> from semiotics.limits import Limits, use_limits
+    >>> rule = parse("p(?x) :- q(?x), r(?x), s(?x).", "<doc>").statements[0]
+    >>> with use_limits(Limits(max_body_literals=2)):
+    ...     check_body_size(rule)
+    Traceback (most recent call last):
+    ...
+    semiotics.errors.LogicError: <doc>:1:24: error: the rule has 3 literals in its body, above the limit max_body_literals = 2
+        p(?x) :- q(?x), r(?x), s(?x).
+                               ^
+    split the rule into rules over intermediate relations, or raise the limit with SEMIOTICS_MAX_BODY_LITERALS=N
+    """
+    bound = current_limits().max_body_literals
+    bodies: list[tuple[str, tuple[Any, ...], Any]] = [("the rule", clause.body, clause)]
+    bodies += [("the aggregate", lit.body, lit) for lit in clause.body if isinstance(lit, Aggregate)]
+    for what, body, owner in bodies:
+        if len(body) > bound:
+            raise LogicError(
+                f"{what} has {len(body)} literals in its body, above the limit max_body_literals = {bound}",
+                getattr(body[bound], "position", None) or owner.position,
+                "split the rule into rules over intermediate relations, or " + how_to_raise("max_body_literals"),
+                code="body-literals",
+            )
 
 
 def check_safety(clause: Clause, errors: list[SemioticsError]) -> None:

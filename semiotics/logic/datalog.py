@@ -41,6 +41,7 @@ from semiotics.logic.checks import (
     aggregate_clause,
     aggregate_groups,
     check_arities,
+    check_body_size,
     check_safety,
     stratify,
 )
@@ -741,6 +742,7 @@ def compile_program(clauses: Iterable[Clause]) -> CompiledProgram:
     rules = [c for c in clauses if not c.is_fact]
     errors: list[SemioticsError] = []
     for clause in rules:
+        check_body_size(clause)
         check_safety(clause, errors)
     if errors:
         from semiotics.model.loader import raise_collected
