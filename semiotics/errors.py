@@ -27,6 +27,7 @@ __all__ = [
     "SignReferenceError",
     "LogicError",
     "ConfigurationError",
+    "UsageError",
     "DataError",
     "ErrorGroup",
 ]
@@ -153,6 +154,13 @@ class ConfigurationError(SemioticsError):
     """Raised for settings that are unknown, missing, of the wrong type or out
     of range (world, learner and experiment blocks, CLI options, API
     arguments)."""
+
+
+class UsageError(ConfigurationError):
+    """Raised for a command line whose options do not go together, or whose value
+    the parser could not judge alone (an empty output path): bad usage, exit status 2."""
+
+    default_code = "bad-usage"
 
 
 class DataError(SemioticsError):

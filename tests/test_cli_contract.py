@@ -257,7 +257,7 @@ CASES: dict[str, list[Case]] = {
               "--max-rules", "4", "--min-support", "2", "--sign", "learned", "--output", "{W}/learned.sign"), 0,
              lambda o, e, w: "signs confirmed" in o and "sign learned" in (w / "learned.sign").read_text()),
         Case(("experience", PAPER, "rules", "--agent", "typeB", "--transitions", TRANSITIONS, "--min-precision", "2"),
-             1, "--min-precision must be in (0, 1]"),
+             2, "argument --min-precision: must be in (0, 1], not 2"),
         Case(("experience", PAPER, "--agent", "typeA", "--transitions", TRANSITIONS, "facts"), 1,
              "the transitions are of typeB"),
     ],

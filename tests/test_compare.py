@@ -169,8 +169,9 @@ def test_cli_prints_the_pairing_and_the_method(runs, capsys):
     assert main(["compare", str(runs / "fig4"), f"{runs / 'fig4'}:source"]) == 0
     text = capsys.readouterr().out
     assert "unpaired (they share no seeds)" in text and "95% Welch t" in text
-    assert main(["compare", str(runs / "fig4"), str(runs / "fig4"), "--resamples", "5"]) == 1
-    assert "--resamples must be" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:  # bad usage: status 2
+        main(["compare", str(runs / "fig4"), str(runs / "fig4"), "--resamples", "5"])
+    assert info.value.code == 2 and "argument --resamples: must be from 100 to 100000, not 5" in capsys.readouterr().err
 
 
 def test_the_bootstrap_leaves_numpys_global_generator_alone():

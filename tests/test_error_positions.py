@@ -74,5 +74,7 @@ def test_bad_curves_files_are_positioned(tmp_path, capsys, text, where, message)
 def test_a_bad_override_is_reported_once(capsys):
     from tests.conftest import PAPER
 
-    assert main(["run", str(PAPER), "--episode", "0"]) == 1
-    assert capsys.readouterr().err == "error: episode must be positive, not 0\n"
+    assert main(["run", str(PAPER), "--set", "experiment.fig4.episode=0"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("--set experiment.fig4.episode=0: error: 'episode' must be positive, not 0\n")
+    assert err.count("error:") == 1

@@ -250,8 +250,9 @@ def test_experience_usage_errors(typea_table: Path, args: list[str], message: st
 
 def test_rules_options_are_refused_with_facts(typea_table: Path, capsys: pytest.CaptureFixture[str]) -> None:
     argv = ["experience", str(PAPER), "facts", "--agent", "typeA", "--table", str(typea_table), "--max-rules", "3"]
-    assert main(argv) == 1
-    assert "--max-rules apply to the rules form only" in capsys.readouterr().err
+    assert main(argv) == 2  # bad usage, the command's usage line
+    err = capsys.readouterr().err
+    assert err.startswith("usage: semiotics experience") and "--max-rules apply to the rules form only" in err
 
 
 def test_transfer_rules_setting() -> None:

@@ -339,3 +339,107 @@ def test_a_rule_at_the_body_limit_is_evaluated(tmp_path):
     path = write(tmp_path / "long.sign", f"a(1).\n{rule}\nquery z(?v).\n")
     code, out, err, _ = semiotics("query", path, "z(?v)")
     assert code == 0 and "1" in out, err
+
+
+def _numeric_options():
+    """(command, the arguments it requires, one numeric option) for every numeric option of every command."""
+    import argparse
+
+    from semiotics.cli.main import COMMANDS, _command_parser, build_parser
+    from semiotics.cli.options import path_text
+
+    parser = build_parser()
+    for command in COMMANDS:
+        sub = _command_parser(parser, command.name)
+        required: list[str] = []
+        for action in sub._actions:
+            if not action.option_strings and action.nargs != "?":
+                required.append(action.choices[0] if action.choices else "x")
+            elif action.required:
+                required += [action.option_strings[-1], next(iter(action.choices)) if action.choices else "x"]
+        for action in sub._actions:
+            if action.option_strings and action.type not in (None, path_text) \
+                    and not isinstance(action, argparse._VersionAction):
+                yield command.name, required, action
+
+
+NUMERIC = list(_numeric_options())
+
+
+def test_the_sweep_of_numeric_options_finds_the_options():
+    names = {(c, a.option_strings[-1]) for c, _, a in NUMERIC}
+    for expected in [("run", "--runs"), ("run", "--replicate"), ("sweep", "--runs"), ("compare", "--resamples"),
+                     ("compare", "--equivalence"), ("experience", "--min-precision"), ("render", "--fps"),
+                     ("check", "--max-seconds"), ("generates", "--limit")]:
+        assert expected in names
+    assert len(NUMERIC) > 40
+
+
+@pytest.mark.parametrize("command, required, action", NUMERIC, ids=[f"{c} {a.option_strings[-1]}" for c, _, a in NUMERIC])
+def test_every_bad_numeric_flag_value_is_bad_usage(command, required, action, capsys):
+    from semiotics.cli import options
+    from semiotics.cli.main import main
+
+    flag = action.option_strings[-1]
+    assert action.type.__module__.startswith("semiotics.cli."), f"{command} {flag}: type {action.type}"
+    zero_is_valid = action.type is options.natural_int
+    is_float = action.type in (options.positive_float, options.unit_interval)
+    bad = ["-1", "abc", "1e999", "nan", "inf", "", *([] if zero_is_valid else ["0"])]
+    for value in bad + ([] if is_float else ["1" + "0" * 30, "1.5"]):
+        with pytest.raises(SystemExit) as stop:
+            main([command, *required, f"{flag}={value}"])
+        err = capsys.readouterr().err
+        assert stop.value.code == 2, (command, flag, value, err)
+        assert f"semiotics {command}: error: argument {flag}" in err.replace(f"{action.option_strings[0]}/", ""), err
+
+
+def _output_options():
+    from semiotics.cli.options import path_text
+
+    seen = set()
+    for command, required, action in _all_options():
+        if action.type is path_text and command not in seen:
+            seen.add(command)
+            yield command, required, action.option_strings[-1]
+
+
+def _all_options():
+    from semiotics.cli.main import COMMANDS, _command_parser, build_parser
+
+    parser = build_parser()
+    for command in COMMANDS:
+        sub = _command_parser(parser, command.name)
+        required = next(r for c, r, _ in NUMERIC if c == command.name) if any(c == command.name for c, _, _ in NUMERIC) else []
+        for action in sub._actions:
+            yield command.name, required, action
+
+
+OUTPUTS = list(_output_options())
+
+
+@pytest.mark.parametrize("command, required, flag", OUTPUTS, ids=[f"{c} {f}" for c, _, f in OUTPUTS])
+def test_an_empty_output_path_is_bad_usage(command, required, flag, capsys, tmp_path, monkeypatch):
+    from semiotics.cli.main import main
+
+    monkeypatch.chdir(tmp_path)
+    for value in ["", "a\0b"]:
+        with pytest.raises(SystemExit) as stop:
+            main([command, *required, f"{flag}={value}"])
+        assert stop.value.code == 2 and f"semiotics {command}: error: argument " in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_every_output_flag_is_checked_for_an_empty_path():
+    assert {c for c, _, _ in OUTPUTS} >= {"run", "sweep", "team", "transfer", "plot", "render", "experience", "graph",
+                                         "format"}
+
+
+@pytest.mark.parametrize("command", ["run", "team"])
+def test_strict_without_resume_is_bad_usage(command, capsys, tmp_path):
+    from semiotics.cli.main import main
+
+    code = main([command, str(PAPER), "--strict", "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and f"semiotics {command}: error: --strict applies to --resume" in err, err
+    assert err.startswith("usage: semiotics " + command)
+    assert not (tmp_path / "out").exists()

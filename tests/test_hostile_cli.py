@@ -45,16 +45,23 @@ def test_check_refuses_what_run_could_not_do(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("flags, message", [
-    (["--runs", "99999999999999999999999"], "'runs' 99999999999999999999999 is above the limit max_runs"),
     (["--steps", "1000000000000000"], "'steps' 1000000000000000 is above the limit max_steps"),
     (["--runs", "1000000000"], "'runs' 1000000000 is above the limit max_runs"),
     (["--jobs", "64"], "--jobs 64 is more than the"),
-    (["--seed", "99999999999999999999999"], "seed must fit in 64 bits"),
 ])
 def test_run_flags_beyond_the_limits_fail_before_any_work(capsys, tmp_path, flags, message):
     code, _, err = run(capsys, "run", PAPER, "--experiment", "fig4", "--out", tmp_path, "-q", *flags)
     assert code == 1 and message in err
     assert not (tmp_path / "fig4" / "runs").exists()
+
+
+@pytest.mark.parametrize("flag", ["--runs", "--seed"])
+def test_run_flags_beyond_64_bits_are_bad_usage(capsys, tmp_path, flag):
+    with pytest.raises(SystemExit) as info:
+        run(capsys, "run", PAPER, "--experiment", "fig4", "--out", tmp_path, "-q", flag, "99999999999999999999999")
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and f"argument {flag}: 99999999999999999999999 does not fit in 64 bits" in err
+    assert not (tmp_path / "fig4").exists()
 
 
 def test_more_jobs_than_cpus_run_when_forced(capsys, tmp_path):
@@ -226,7 +233,6 @@ def test_two_real_writers_on_one_folder(capsys, tmp_path):
 @pytest.mark.parametrize("flags, message", [
     (["--steps", "1000000000000000"], "'steps' 1000000000000000 is above the limit max_steps"),
     (["--runs", "1000000000"], "'runs' 1000000000 is above the limit max_runs"),
-    (["--seed", "99999999999999999999999"], "seed must fit in 64 bits"),
 ])
 def test_team_flags_beyond_the_limits_fail_before_any_work(capsys, tmp_path, flags, message):
     team = ROOT / "examples" / "team.sign"

@@ -55,5 +55,6 @@ def test_run_replicate_flag(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "fig4 rep 0" in text and "fig4 rep 1" in text and "fig4 pooled" in text
     assert (tmp_path / "fig4" / "rep_1" / "fig4" / "curves.csv").is_file()
-    assert main([*argv[:-1], "1"]) == 1
-    assert "--replicate must be from 2" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:  # bad usage: status 2
+        main([*argv[:-1], "1"])
+    assert info.value.code == 2 and "argument --replicate: must be from 2 to 100, not 1" in capsys.readouterr().err

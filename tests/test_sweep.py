@@ -142,7 +142,9 @@ def test_cli_sweep_prints_a_table_and_a_progress_bar_and_reports_bad_grids(capsy
     assert main([*argv[:4], "--grid", "learner.greedy.alfa=0.1", "--out", str(tmp_path / "bad")]) == 1
     err = capsys.readouterr().err
     assert err.startswith("--grid learner.greedy.alfa=0.1: error: unknown setting 'alfa' of learner 'greedy'")
-    assert main([*argv, "--runs", "0"]) == 1
+    with pytest.raises(SystemExit) as info:  # bad usage: status 2
+        main([*argv, "--runs", "0"])
+    assert info.value.code == 2
     with pytest.raises(SystemExit):
         main([*argv, "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"])
 

@@ -7,8 +7,8 @@ import json
 import math
 from typing import TYPE_CHECKING
 
+from semiotics.cli.options import int_range, natural_int, positive_float
 from semiotics.cli.output import Command, out, table
-from semiotics.errors import ConfigurationError
 
 if TYPE_CHECKING:
     from semiotics.learning.compare import Comparison
@@ -26,13 +26,13 @@ def _compare_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--metric", default="area", choices=METRIC_CHOICES,
                    help="the metric of P(A beats B) and of --equivalence: area (default), jumpstart, asymptote, "
                         "threshold")
-    p.add_argument("--equivalence", type=float, metavar="DELTA",
+    p.add_argument("--equivalence", type=positive_float, metavar="DELTA",
                    help="two one-sided t tests: is |A - B| < DELTA on --metric (in its units)?")
     pairing = p.add_mutually_exclusive_group()
     pairing.add_argument("--paired", action="store_true", help="refuse to compare unless the runs pair by seed")
     pairing.add_argument("--unpaired", action="store_true", help="compare as independent samples even if seeds match")
-    p.add_argument("--resamples", type=int, default=2000, metavar="N", help="bootstrap resamples (default 2000)")
-    p.add_argument("--seed", type=int, default=0, metavar="N", help="bootstrap seed (default 0)")
+    p.add_argument("--resamples", type=int_range(100, 100_000), default=2000, metavar="N", help="bootstrap resamples (default 2000)")
+    p.add_argument("--seed", type=natural_int, default=0, metavar="N", help="bootstrap seed (default 0)")
     p.add_argument("--json", action="store_true", help="print the comparison as JSON")
 
 
@@ -73,12 +73,6 @@ def comparison_text(c: Comparison, digits: int = 2) -> str:
 def _compare(args: argparse.Namespace) -> int:
     from semiotics.learning.compare import compare_runs, load_runs, parse_operand
 
-    if args.equivalence is not None and not (math.isfinite(args.equivalence) and args.equivalence > 0):
-        raise ConfigurationError(f"--equivalence must be a positive number, not {args.equivalence}")
-    if not 100 <= args.resamples <= 100_000:
-        raise ConfigurationError(f"--resamples must be from 100 to 100,000, not {args.resamples}")
-    if args.seed < 0:
-        raise ConfigurationError(f"--seed must be >= 0, not {args.seed}")
     a = load_runs(*parse_operand(args.a))
     b = load_runs(*parse_operand(args.b))
     paired = True if args.paired else False if args.unpaired else None

@@ -7,9 +7,9 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from semiotics.cli.options import natural_int, output_option
+from semiotics.cli.options import natural_int, output_option, unit_interval
 from semiotics.cli.output import Command, out, table, write_output
-from semiotics.errors import ConfigurationError
+from semiotics.errors import ConfigurationError, UsageError
 
 if TYPE_CHECKING:
     from semiotics.learning.experience import Experience
@@ -47,7 +47,7 @@ def _args(p: argparse.ArgumentParser) -> None:
     rules.add_argument("--actions", choices=("by_name", "by_move"),
                        help="with --target: how actions correspond (default by_name)")
     rules.add_argument("--plot", metavar="OUT.png", help="draw fidelity against the number of rules")
-    rules.add_argument("--min-precision", type=float, metavar="P",
+    rules.add_argument("--min-precision", type=unit_interval, metavar="P",
                        help="with --transitions: the lowest precision of a rule (default 0.99); below it the "
                             "learned distribution is kept instead")
 
@@ -55,7 +55,7 @@ def _args(p: argparse.ArgumentParser) -> None:
 def _check_form(args: argparse.Namespace) -> None:
     """Options of the rules form are refused with ``facts``; ``--mapping/--actions`` need ``--target``."""
     if (args.table is None) == (args.transitions is None):
-        raise ConfigurationError("give either --table or --transitions", None,
+        raise UsageError("give either --table or --transitions", None,
                                  "--table T.npz for a learned table, --transitions T.transitions.npz for steps")
     if args.transitions is not None:
         given = [f"--{name.replace('_', '-')}" for name in ("target", "mapping", "actions", "plot")
@@ -64,19 +64,17 @@ def _check_form(args: argparse.Namespace) -> None:
             given += [f"--{name.replace('_', '-')}" for name in ("max_rules", "min_support", "sign", "min_precision")
                       if getattr(args, name) is not None]
         if given:
-            raise ConfigurationError(f"{', '.join(given)} do not apply to transitions {args.form}")
-        if args.min_precision is not None and not 0.0 < args.min_precision <= 1.0:
-            raise ConfigurationError(f"--min-precision must be in (0, 1], not {args.min_precision}")
+            raise UsageError(f"{', '.join(given)} do not apply to transitions {args.form}")
     elif args.min_precision is not None:
-        raise ConfigurationError("--min-precision applies with --transitions only")
+        raise UsageError("--min-precision applies with --transitions only")
     if args.form == "facts":
         given = [f"--{name.replace('_', '-')}" for name in (*_RULES_ONLY, "mapping", "actions")
                  if getattr(args, name) is not None]
         if given:
-            raise ConfigurationError(f"{', '.join(given)} apply to the rules form only", None,
+            raise UsageError(f"{', '.join(given)} apply to the rules form only", None,
                                      "write 'rules' instead of 'facts'")
     elif args.target is None and (args.mapping is not None or args.actions is not None):
-        raise ConfigurationError("--mapping and --actions apply with --target only")
+        raise UsageError("--mapping and --actions apply with --target only")
     args.max_rules = 20 if args.max_rules is None else args.max_rules
     args.mapping = args.mapping or "by_name"
     args.actions = args.actions or "by_name"

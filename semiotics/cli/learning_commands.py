@@ -11,6 +11,7 @@ from semiotics.cli.format import metric_text
 from semiotics.cli.options import (
     budget_options,
     experiment_options,
+    int_range,
     natural_int,
     output_option,
     overrides_option,
@@ -20,7 +21,7 @@ from semiotics.cli.options import (
 )
 from semiotics.cli.output import Command, out, table, write_output
 from semiotics.cli.progress_lines import ProgressLines, SweepLines
-from semiotics.errors import ConfigurationError, DataError
+from semiotics.errors import ConfigurationError, DataError, UsageError
 
 __all__ = ["COMMANDS"]
 
@@ -127,6 +128,13 @@ def _render(args: argparse.Namespace) -> int:
 
 # ---- run ---------------------------------------------------------------------------
 
+def _replicates(text: str) -> int:
+    """The type of ``--replicate``: from 2 to MAX_REPLICATES (read only when the flag is given)."""
+    from semiotics.learning.replicate import MAX_REPLICATES
+
+    return int_range(2, MAX_REPLICATES)(text)
+
+
 def run_arguments(p: argparse.ArgumentParser, *, replicate: bool = True) -> None:
     """The options of ``run`` (``team`` takes them too, but ``--replicate``, which pools transfer experiments)."""
     p.add_argument("file", nargs="?", metavar="FILE", help="default: the paper's experiments (a copy of examples/paper.sign)")
@@ -142,7 +150,7 @@ def run_arguments(p: argparse.ArgumentParser, *, replicate: bool = True) -> None
     overrides_option(p, "change any setting of any world, learner or experiment block (repeatable), "
                         "e.g. --set learner.greedy.alpha=0.3; recorded in config.json")
     if replicate:
-        p.add_argument("--replicate", type=int, metavar="N",
+        p.add_argument("--replicate", type=_replicates, metavar="N",
                        help="run each transfer experiment under N master seeds into DIR/NAME/rep_K/ and pool them "
                             "run by run (DIR/NAME/metrics.json: pooled and per-replicate figures)")
     quiet_option(p)
@@ -209,6 +217,9 @@ def _run(args: argparse.Namespace) -> int:
     )
     from semiotics.model import load
 
+    if args.strict and not args.resume:
+        raise UsageError("--strict applies to --resume (it refuses a damaged run file instead of computing it "
+                         "again); without --resume no run file is read")
     check_jobs(args.jobs, args.force_jobs)
     path = Path(args.file) if args.file else _default_file()
     model = load(path)
@@ -270,10 +281,8 @@ def _run(args: argparse.Namespace) -> int:
 
 def _replicated(model: Any, names: list[str], args: argparse.Namespace, overrides: dict[str, Any]) -> int:
     """``run --replicate N``: each experiment under N master seeds, pooled (semiotics.learning.replicate)."""
-    from semiotics.learning.replicate import MAX_REPLICATES, run_replicates
+    from semiotics.learning.replicate import run_replicates
 
-    if not 2 <= args.replicate <= MAX_REPLICATES:
-        raise ConfigurationError(f"--replicate must be from 2 to {MAX_REPLICATES}, not {args.replicate}")
     rows = []
     for name in names:
         def started(k: int, n: int, name: str = name) -> None:
@@ -315,7 +324,7 @@ def _sweep_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--grid", action="append", required=True, metavar="KIND.NAME.SETTING=V1,V2,...",
                    help="a swept setting and its values (repeatable: the cells are every combination)")
     overrides_option(p, "a setting changed in every cell (repeatable)")
-    p.add_argument("--runs", type=int, metavar="N", help="runs per cell (default: the experiment's)")
+    p.add_argument("--runs", type=positive_int, metavar="N", help="runs per cell (default: the experiment's)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                        help="local worker processes, no Dask (default 1)")

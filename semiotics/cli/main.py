@@ -22,7 +22,7 @@ from semiotics.cli import (
 )
 from semiotics.cli.options import load_options
 from semiotics.cli.output import Command
-from semiotics.errors import SemioticsError
+from semiotics.errors import SemioticsError, UsageError
 from semiotics.limits import Limits, use_limits
 from semiotics.version import package_version
 
@@ -109,6 +109,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with use_limits(_limits(args)):
             return int(args.handler(args))
+    except UsageError as err:  # bad usage found after parsing: the command's usage line, exit 2
+        command = _command_parser(build_parser(), args.command)
+        sys.stderr.write(command.format_usage() + f"{command.prog}: error: {err.message}\n")
+        return 2
     except SemioticsError as err:
         sys.stderr.write(err.render() + "\n")
         return 1

@@ -20,10 +20,17 @@ Examples
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Callable
 
 __all__ = [
     "positive_int",
     "natural_int",
+    "int_range",
+    "positive_float",
+    "unit_interval",
+    "NUMBER_TYPES",
+    "path_text",
     "load_options",
     "experiment_options",
     "budget_options",
@@ -34,15 +41,22 @@ __all__ = [
 ]
 
 
+#: The largest integer a flag may give (a seed, a count): 64 bits, as literals.
+_INT_MAX = 2**63 - 1
+
+
 def _integer(text: str) -> int:
     try:
-        return int(text)
+        value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if abs(value) > _INT_MAX:
+        raise argparse.ArgumentTypeError(f"{text} does not fit in 64 bits")
+    return value
 
 
 def positive_int(text: str) -> int:
-    """An argparse type: an integer >= 1.
+    """An argparse type: an integer >= 1 (and within 64 bits).
 
     Examples
     --------
@@ -58,7 +72,7 @@ def positive_int(text: str) -> int:
 
 
 def natural_int(text: str) -> int:
-    """An argparse type: an integer >= 0.
+    """An argparse type: an integer >= 0 (and within 64 bits).
 
     Examples
     --------
@@ -71,6 +85,94 @@ def natural_int(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, not {value}")
     return value
+
+
+def int_range(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: an integer from ``low`` to ``high``.
+
+    Examples
+    --------
+    >>> int_range(2, 100)("1")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be from 2 to 100, not 1
+    """
+    def ranged(text: str) -> int:
+        value = _integer(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be from {low} to {high}, not {value}")
+        return value
+    ranged.__name__ = f"int_range({low}, {high})"  # argparse names the type in its message
+    return ranged
+
+
+def _real(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, not {text}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0.
+
+    Examples
+    --------
+    >>> positive_float("0.5")
+    0.5
+    >>> positive_float("nan")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be a finite number, not nan
+    """
+    value = _real(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive, not {text}")
+    return value
+
+
+def unit_interval(text: str) -> float:
+    """An argparse type: a number in (0, 1] (a proportion that cannot be zero).
+
+    Examples
+    --------
+    >>> unit_interval("1e999")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: must be a finite number, not 1e999
+    """
+    value = _real(text)
+    if not 0 < value <= 1:
+        raise argparse.ArgumentTypeError(f"must be in (0, 1], not {text}")
+    return value
+
+
+def path_text(text: str) -> str:
+    """An argparse type: a path that can name a file (not empty, no NUL byte).
+
+    An empty ``-o`` would otherwise write into the current folder.
+
+    Examples
+    --------
+    >>> path_text("out")
+    'out'
+    >>> path_text("")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: an empty path names no file
+    """
+    if not text:
+        raise argparse.ArgumentTypeError("an empty path names no file")
+    if "\0" in text:
+        raise argparse.ArgumentTypeError("a path cannot hold a NUL byte")
+    return text
+
+
+#: The types of numeric options: every numeric flag of every command takes one of them.
+NUMBER_TYPES = (positive_int, natural_int, positive_float, unit_interval)
 
 
 def load_options(p: argparse.ArgumentParser) -> None:
@@ -94,17 +196,19 @@ def experiment_options(p: argparse.ArgumentParser, *, out: str = "results", mult
                        help="run only these experiment blocks (repeatable; default: all)")
     else:
         p.add_argument("-e", "--experiment", required=required, metavar="NAME", help="the experiment block")
-    p.add_argument("-o", "--out", default=out, metavar="DIR", help=f"output directory (default: {out})")
+    p.add_argument("-o", "--out", default=out, type=path_text, metavar="DIR", help=f"output directory (default: {out})")
 
 
 def budget_options(p: argparse.ArgumentParser, *, episode: bool = True) -> None:
     """``--runs``, ``--steps``, ``--seed`` (and ``--episode``): overrides of an experiment's own
-    settings, checked as the file's settings are (an out-of-range value names the setting)."""
-    p.add_argument("--runs", type=int, metavar="N", help="runs per arm (default: the experiment's)")
-    p.add_argument("--steps", type=int, metavar="N", help="env-steps per run (default: the experiment's)")
-    p.add_argument("--seed", type=int, metavar="N", help="the master seed (default: the experiment's)")
+    settings. A value no setting can take (0 runs, a negative seed) is bad usage; one above a limit
+    (``max_runs``, ``max_steps``) is refused as the file's settings are, naming the limit."""
+    p.add_argument("--runs", type=positive_int, metavar="N", help="runs per arm (default: the experiment's)")
+    p.add_argument("--steps", type=positive_int, metavar="N", help="env-steps per run (default: the experiment's)")
+    p.add_argument("--seed", type=natural_int, metavar="N", help="the master seed (default: the experiment's)")
     if episode:
-        p.add_argument("--episode", type=int, metavar="N", help="steps per episode (default: the experiment's)")
+        p.add_argument("--episode", type=positive_int, metavar="N",
+                       help="steps per episode (default: the experiment's)")
 
 
 def overrides_option(p: argparse.ArgumentParser, text: str) -> None:
@@ -125,4 +229,4 @@ def seed_option(p: argparse.ArgumentParser, text: str) -> None:
 
 def output_option(p: argparse.ArgumentParser, metavar: str, text: str, *, required: bool = False) -> None:
     """``-o/--output FILE``: the one file a command writes."""
-    p.add_argument("-o", "--output", metavar=metavar, required=required, help=text)
+    p.add_argument("-o", "--output", metavar=metavar, type=path_text, required=required, help=text)
