@@ -162,8 +162,35 @@ class Separators:
             yield tok
 
 
-def _unescape(token: Token, source: ast.Source) -> str:
+#: Characters a string may not hold as written: C0 controls but the tab, DEL and
+#: the C1 controls, the bidirectional controls and line separators (they hide or
+#: reorder text on a terminal), and the Unicode noncharacters (XML cannot hold
+#: them, so no GraphML or GEXF export could). ``\\n`` and ``\\t`` are written as escapes.
+_NONCHARACTERS = "".join(chr(plane * 0x10000 + 0xFFFE) + chr(plane * 0x10000 + 0xFFFF) for plane in range(17))
+_FORBIDDEN = "\x00-\x08\x0a-\x1f\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069\ufdd0-\ufdef" + _NONCHARACTERS
+_FORBIDDEN_CHAR = re.compile(f"[{_FORBIDDEN}]")
+
+
+def _check_characters(token: Token, source: ast.Source, body: str) -> None:
+    """Refuse a string whose text holds a character of ``_FORBIDDEN``, at that character."""
+    found = _FORBIDDEN_CHAR.search(body)
+    if found is None:
+        return
+    char = found.group()
+    pos = ast.Position(source.file, (token.line or 0) + _BUILDER.line_offset,
+                       (token.column or 0) + found.start() + 1, source)
+    raise SignSyntaxError(
+        f"a string may not hold the control character U+{ord(char):04X} ({ascii(char)[1:-1]})",
+        pos,
+        "write \\n or \\t for a new line or a tab; other control characters cannot stand in a name",
+        code="control-character",
+    )
+
+
+def _unescape(token: Token, source: ast.Source, *, include: bool = False) -> str:
     body = str(token)[1:-1]
+    if not include:  # an include name has its own check (semiotics.model.loader.check_include_name)
+        _check_characters(token, source, body)
     out: list[str] = []
     i = 0
     escapes = {"n": "\n", "t": "\t", '"': '"', "\\": "\\"}
@@ -381,7 +408,7 @@ class _ToSyntax(Transformer[Token, Any]):
         return ast.Query(children[1], self._pos(children[0]))
 
     def include(self, children: list[Any]) -> ast.Include:
-        return ast.Include(_unescape(children[1], self.source), self._pos(children[0]))
+        return ast.Include(_unescape(children[1], self.source, include=True), self._pos(children[0]))
 
     # ---- signs --------------------------------------------------------------
     def name_field(self, children: list[Token]) -> tuple[str, Any, ast.Position]:
@@ -710,7 +737,7 @@ _NAME = r"[A-Za-z_][A-Za-z0-9_]*"
 _ARG_NAME = r"(?:[A-Za-z][A-Za-z0-9_]*|_[A-Za-z0-9_]+)"  # a lone '_' is the anonymous variable
 _FLOAT = r"[+-]?(?:[0-9]+\.[0-9]+(?:[eE][+-]?[0-9]+)?|[0-9]+[eE][+-]?[0-9]+)"
 _INT = r"[+-]?[0-9]+"
-_PLAIN_STRING = r'"[^"\\\n]*"'
+_PLAIN_STRING = rf'"[^"\\\n{_FORBIDDEN}]*"'  # (a forbidden character: lark reads it, and refuses it)
 _TERM = rf"(?:{_FLOAT}|{_INT}|{_ARG_NAME}|{_PLAIN_STRING})"
 _WS = r"[ \t\f\r\n]*"
 _SKIP = re.compile(r"(?:[ \t\f\r\n]+|#[^\n]*)*")

@@ -30,6 +30,7 @@ __all__ = [
     "UsageError",
     "DataError",
     "ErrorGroup",
+    "visible",
 ]
 
 
@@ -92,16 +93,20 @@ class SemioticsError(Exception):
         """Return the full report: location, message, source line, caret, hint."""
         pos = self.position
         if pos is None:
-            head = f"error: {self.message}"
-            return head if self.hint is None else f"{head}\n{self.hint}"
-        lines = [f"{pos}: error: {self.message}"]
+            head = visible(f"error: {self.message}", keep="\n")
+            return head if self.hint is None else f"{head}\n{visible(self.hint, keep=chr(10))}"
+        lines = [visible(f"{pos}: error: {self.message}", keep="\n")]
         source_line = pos.source_line()
         if source_line is not None:
-            shown, caret = _excerpt(source_line.expandtabs(1).rstrip("\n"), max(pos.column - 1, 0))
+            line = source_line.expandtabs(1).rstrip("\n")
+            column = max(pos.column - 1, 0)
+            # Control characters are shown escaped (a file cannot clear the terminal); the caret follows.
+            line, column = visible(line), len(visible(line[:column]))
+            shown, caret = _excerpt(line, column)
             lines.append(f"    {shown}")
             lines.append("    " + " " * caret + "^")
         if self.hint:
-            lines.append(self.hint)
+            lines.append(visible(self.hint, keep="\n"))
         return "\n".join(lines)
 
     def sort_key(self) -> tuple[str, int, int]:
@@ -110,6 +115,34 @@ class SemioticsError(Exception):
         if pos is None:
             return ("\uffff", 0, 0)
         return (pos.file, pos.line, pos.column)
+
+
+#: Characters shown escaped in reports: C0 and C1 controls, DEL, and the
+#: format characters that reorder or hide text (bidirectional overrides, zero widths).
+_HIDDEN = {c for c in range(0x20)} | set(range(0x7F, 0xA0)) | set(range(0x200B, 0x2010)) \
+    | set(range(0x202A, 0x202F)) | set(range(0x2066, 0x206A)) | {0x2028, 0x2029, 0xFEFF} | set(range(0xFDD0, 0xFDF0))
+
+
+def visible(text: str, keep: str = "") -> str:
+    r"""``text`` with every control character (but those in ``keep``) written as an escape.
+
+    Examples
+    --------
+    >>> visible("a\x1b[2Jb\u202e")
+    'a\\x1b[2Jb\\u202e'
+    >>> visible("two\nlines", keep="\n")
+    'two\nlines'
+    """
+    if all(" " <= c < "\x7f" for c in text):
+        return text
+    out = []
+    for c in text:
+        code = ord(c)
+        if (code in _HIDDEN or code & 0xFFFE == 0xFFFE) and c not in keep:  # (and the noncharacters)
+            out.append(ascii(c)[1:-1])
+        else:
+            out.append(c)
+    return "".join(out)
 
 
 _EXCERPT = 100  # characters of a long source line shown either side of the column

@@ -20,9 +20,19 @@ class Source:
     text: str = field(repr=False)
 
     def line(self, number: int) -> str | None:
-        lines = self.text.splitlines()
+        """Line ``number`` (from 1) as the lexer counts lines: ended by ``\\n`` only
+        (``str.splitlines`` would also end one at a form feed or U+0085).
+
+        Examples
+        --------
+        >>> Source("f", "a\\x0cb\\r\\nc").line(1), Source("f", "a").line(2)
+        ('a\\x0cb', None)
+        """
+        lines = self.text.split("\n")
+        if self.text.endswith("\n"):
+            lines.pop()
         if 1 <= number <= len(lines):
-            return lines[number - 1]
+            return lines[number - 1].removesuffix("\r")
         return None
 
 

@@ -443,3 +443,51 @@ def test_strict_without_resume_is_bad_usage(command, capsys, tmp_path):
     assert code == 2 and f"semiotics {command}: error: --strict applies to --resume" in err, err
     assert err.startswith("usage: semiotics " + command)
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("char", ["\x00", "\x01", "\x1b", "\x7f", "\x85", "\u202e", "\u2028", "\ufffe", "\U0010ffff"])
+@pytest.mark.parametrize("layout", [
+    'p("aXb").\n',  # a plain fact (read without lark)
+    'sign x { name "aXb" }\n',  # a sign's paper name
+    'sign x { name "y" }\nis_a("aXb", x).\nq(?v) :- is_a(?v, x).\n',  # after a block: lark
+])
+def test_control_characters_in_strings_are_refused_at_the_character(tmp_path, char, layout):
+    path = tmp_path / "ctl.sign"
+    path.write_text(layout.replace("X", char), encoding="utf-8")
+    code, out, err, _ = semiotics("graph", path, "-o", tmp_path / "g.graphml")
+    line = first_error(err, path)
+    row = next(i for i, text in enumerate(layout.splitlines(), 1) if "X" in text)
+    column = layout.splitlines()[row - 1].index("X") + 1
+    assert code == 1 and f":{row}:{column}: error: a string may not hold the control character U+{ord(char):04X}" in line
+    assert char not in err and not (tmp_path / "g.graphml").exists()
+    excerpt, caret = err.splitlines()[1:3]
+    assert excerpt[caret.index("^"):].startswith(ascii(char)[1:-1])  # the caret under the escaped character
+
+
+def test_escaped_new_lines_and_tabs_in_names_give_valid_exports(tmp_path):
+    import json
+    import xml.dom.minidom
+
+    path = write(tmp_path / "esc.sign", 'sign x { name "y\\n\\tz" }\nis_a("a\\nb\\"c", x).\n')
+    for fmt in ("graphml", "gexf", "json"):
+        code, _, err, _ = semiotics("graph", path, "-o", tmp_path / f"g.{fmt}")
+        assert code == 0, err
+        text = (tmp_path / f"g.{fmt}").read_text(encoding="utf-8")
+        if fmt == "json":
+            assert '"a\\nb\\"c"' in {node["id"] for node in json.loads(text)["nodes"]}  # the constant, as written
+        else:
+            assert "a\\nb" in xml.dom.minidom.parseString(text).toxml()  # well-formed, with the constant
+
+
+def test_control_characters_in_error_excerpts_are_shown_escaped_with_the_caret_right(tmp_path):
+    path = tmp_path / "ff.sign"
+    path.write_bytes(b"p(1).\n\x0c\x0c p(2) q.\n")  # form feeds are blanks; 'q' is the error
+    code, _, err, _ = semiotics("check", path)
+    line = first_error(err, path)
+    assert code == 1 and ":2:9: error: unexpected name 'q'" in line
+    excerpt, caret = err.splitlines()[1:3]
+    assert "\x0c" not in err and excerpt.strip().startswith("\\x0c\\x0c p(2)")
+    assert excerpt[caret.index("^")] == "q"
+    path.write_bytes(b"p(1).\n\x1b[2J\n")
+    code, _, err, _ = semiotics("check", path)
+    assert code == 1 and "\x1b" not in err and "\\x1b[2J" in err
