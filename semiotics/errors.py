@@ -15,6 +15,7 @@ every layer raises the same errors.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
@@ -98,11 +99,9 @@ class SemioticsError(Exception):
         lines = [visible(f"{pos}: error: {self.message}", keep="\n")]
         source_line = pos.source_line()
         if source_line is not None:
-            line = source_line.expandtabs(1).rstrip("\n")
-            column = max(pos.column - 1, 0)
+            shown, caret = _excerpt(source_line.expandtabs(1).rstrip("\n"), max(pos.column - 1, 0))
             # Control characters are shown escaped (a file cannot clear the terminal); the caret follows.
-            line, column = visible(line), len(visible(line[:column]))
-            shown, caret = _excerpt(line, column)
+            shown, caret = visible(shown), len(visible(shown[:caret]))
             lines.append(f"    {shown}")
             lines.append("    " + " " * caret + "^")
         if self.hint:
@@ -117,10 +116,11 @@ class SemioticsError(Exception):
         return (pos.file, pos.line, pos.column)
 
 
-#: Characters shown escaped in reports: C0 and C1 controls, DEL, and the
-#: format characters that reorder or hide text (bidirectional overrides, zero widths).
-_HIDDEN = {c for c in range(0x20)} | set(range(0x7F, 0xA0)) | set(range(0x200B, 0x2010)) \
-    | set(range(0x202A, 0x202F)) | set(range(0x2066, 0x206A)) | {0x2028, 0x2029, 0xFEFF} | set(range(0xFDD0, 0xFDF0))
+#: Characters shown escaped in reports: C0 and C1 controls, DEL, the format
+#: characters that reorder or hide text (bidirectional overrides, zero widths,
+#: line separators), and the Unicode noncharacters.
+_HIDDEN = re.compile("[\x00-\x1f\x7f-\x9f\u200b-\u200f\u2028-\u202e\u2066-\u2069\ufeff\ufdd0-\ufdef"
+                     + "".join(chr(p * 0x10000 + 0xFFFE) + chr(p * 0x10000 + 0xFFFF) for p in range(17)) + "]")
 
 
 def visible(text: str, keep: str = "") -> str:
@@ -133,16 +133,9 @@ def visible(text: str, keep: str = "") -> str:
     >>> visible("two\nlines", keep="\n")
     'two\nlines'
     """
-    if all(" " <= c < "\x7f" for c in text):
+    if text.isprintable() or _HIDDEN.search(text) is None:  # (controls, format characters, noncharacters: not printable)
         return text
-    out = []
-    for c in text:
-        code = ord(c)
-        if (code in _HIDDEN or code & 0xFFFE == 0xFFFE) and c not in keep:  # (and the noncharacters)
-            out.append(ascii(c)[1:-1])
-        else:
-            out.append(c)
-    return "".join(out)
+    return _HIDDEN.sub(lambda m: m.group() if m.group() in keep else ascii(m.group())[1:-1], text)
 
 
 _EXCERPT = 100  # characters of a long source line shown either side of the column

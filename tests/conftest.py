@@ -1,4 +1,5 @@
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -6,6 +7,10 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data"
 PAPER = ROOT / "examples" / "paper.sign"
+
+# The checkpoint secret of the tests: a file of their own, not the user's (semiotics.learning.experiments.checkpoints).
+os.environ.setdefault("SEMIOTICS_CHECKPOINT_SECRET",
+                      os.path.join(tempfile.mkdtemp(prefix="semiotics-tests-"), "checkpoint.secret"))
 
 # Fixtures under tests/data include the examples ("../../examples/paper.sign"): outside
 # their folder, so the examples folder is named as an include path (as --include-path does).

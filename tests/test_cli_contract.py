@@ -86,6 +86,8 @@ CASES: dict[str, list[Case]] = {
         Case(("graph", PAPER, "--format", "json"), 0, '"nodes"'),
         Case(("graph", PAPER, "--format", "dot", "--derived"), 0, "corresponds"),
         Case(("graph", PAPER, "-o", "{W}/g.png"), 0, _png("g.png")),
+        Case(("graph", PAPER, "--format", "json", "-o", "{W}/bad.sign"), 1, "bad.sign' exists; not replaced"),
+        Case(("graph", PAPER, "-o", "{W}/g2.png", "--force"), 0, _png("g2.png")),
         Case(("graph", PAPER, "-o", "{W}/g.svg"), 1, "supported extensions: .graphml, .gexf, .json, .dot, .png"),
     ],
     "signs": [Case(("signs", PAPER), 0, "S1, S2, S3, S4, S5")],
@@ -137,6 +139,8 @@ CASES: dict[str, list[Case]] = {
         Case(("render", PAPER, "--world", "paper", "--agent", "typeB", "--steps", "5", "--seed", "3",
               "-o", "{W}/w.png"), 0, _png("w.png")),
         Case(("render", PAPER, "--world", "paper", "--agent", "typeA", "--view", "-o", "{W}/v.png"), 0, _png("v.png")),
+        Case(("render", PAPER, "--world", "paper", "--agent", "typeA", "--view", "-o", "{W}/v.png", "--force"), 0,
+             _png("v.png")),
         Case(("render", PAPER, "--world", "paper", "--agent", "typeB", "--table", "{W}/results/fig4/tables/target.npz",
               "--run", "1", "--steps", "4", "--fps", "5", "-o", "{W}/a.gif"), 0, _gif("a.gif")),
         Case(("render", PAPER, "--world", "paper", "--agent", "typeB", "--table",
@@ -204,6 +208,9 @@ CASES: dict[str, list[Case]] = {
     ],
     "plot": [
         Case(("plot", "{W}/results/fig4", "-o", "{W}/p.png"), 0, _png("p.png")),
+        Case(("plot", "{W}/results/fig4", "-o", "{W}/p.png", "--force"), 0, _png("p.png")),
+        Case(("plot", "{W}/results/fig4", "-o", "{W}/results/fig4/curves.csv", "--force"), 1,
+             "it is an input of the command (DIR); not replaced"),
         Case(("plot", "{W}/results/fig4", "--smooth", "2"), 0,
              lambda o, e, w: o.startswith(f"{w}/results/fig4/curves.png: curves of source, target, baseline")),
         Case(("plot", "{W}/results/fig4", "--smooth", "0", "-o", "{W}/p0.png"), 2,
@@ -233,6 +240,11 @@ CASES: dict[str, list[Case]] = {
         Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table",
               "{W}/results/fig4/tables/source.npz", "--method", "weighted", "--learner", "greedy", "--seed", "1",
               "--world", "paper", "-o", "{W}/t.npz"), 0, "typeB table (2, 1, 3, 3, 3, 3, 5) from typeA (weighted)"),
+        Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table",
+              "{W}/results/fig4/tables/source.npz", "-o", "{W}/t.npz", "--force"), 0, "typeB table"),
+        Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table",
+              "{W}/results/fig4/tables/source.npz", "-o", "{W}/results/fig4/tables/source.npz", "--force"), 1,
+             "it is an input of the command (TABLE); not replaced"),
         Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table", "{W}/nothere.npz",
               "-o", "{W}/t2.npz"), 1, "no such table file"),
         Case(("transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table",
@@ -248,6 +260,10 @@ CASES: dict[str, list[Case]] = {
               "--target", "typeB", "--mapping", "by_name", "--actions", "by_name", "--plot", "{W}/fid.png",
               "--output", "{W}/rules.sign"), 0,
              lambda o, e, w: "into typeB:" in o and "sign mine" in (w / "rules.sign").read_text()
+             ),
+        Case(("experience", PAPER, "rules", "--agent", "typeA", "--table", "{W}/results/fig4/tables/source.npz",
+              "--run", "0", "--max-rules", "3", "--plot", "{W}/fid.png", "--output", "{W}/rules.sign", "--force"), 0,
+             lambda o, e, w: "prefer(" in (w / "rules.sign").read_text()
              and (w / "fid.png").read_bytes().startswith(b"\x89PNG")),
         Case(("experience", PAPER, "--agent", "typeA", "--table", "{W}/results/fig4/tables/source.npz", "--run", "9",
               "facts"), 1, "run"),
@@ -281,6 +297,10 @@ CASES: dict[str, list[Case]] = {
     "format": [
         Case(("format", PAPER), 0, "experiment fig4 {"),
         Case(("format", PAPER, "-o", "{W}/f.sign"), 0, lambda o, e, w: "sign typeA" in (w / "f.sign").read_text()),
+        Case(("format", PAPER, "-o", "{W}/f2.sign", "--force"), 0,
+             lambda o, e, w: "sign typeA" in (w / "f2.sign").read_text()),
+        Case(("format", "{W}/bad.sign", "-o", "{W}/bad.sign", "--force"), 1,
+             "it is an input of the command (FILE); not replaced"),
     ],
 }
 

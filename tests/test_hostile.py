@@ -491,3 +491,220 @@ def test_control_characters_in_error_excerpts_are_shown_escaped_with_the_caret_r
     path.write_bytes(b"p(1).\n\x1b[2J\n")
     code, _, err, _ = semiotics("check", path)
     assert code == 1 and "\x1b" not in err and "\\x1b[2J" in err
+
+
+def _saved_typea_table(folder: Path) -> Path:
+    import numpy as np
+
+    from semiotics.learning.tables import save_table
+    from tests.test_hostile_cli import TYPEA, TYPEA_SHAPE
+
+    table = folder / "a.npz"
+    save_table(table, np.zeros(TYPEA_SHAPE), np.zeros(TYPEA_SHAPE, np.int64), **TYPEA)
+    return table
+
+
+@pytest.mark.parametrize("case", ["sign", "table"])
+def test_an_output_onto_an_input_of_the_command_is_refused_even_with_force(tmp_path, capsys, case):
+    from semiotics.cli.main import main
+
+    sign = tmp_path / "paper.sign"
+    shutil.copy(PAPER, sign)
+    table = _saved_typea_table(tmp_path)
+    before = {p: p.read_bytes() for p in (sign, table)}
+    if case == "sign":
+        argv = ["graph", sign, "--format", "json", "-o", sign]
+    else:
+        os.link(table, tmp_path / "alias.npz")  # the same file by another name
+        argv = ["transfer", sign, "--source", "typeA", "--target", "typeB", "--table", table, "-o", tmp_path / "alias.npz"]
+    assert main([*map(str, argv), "--force"]) == 1
+    err = capsys.readouterr().err
+    assert "it is an input of the command" in err and "not replaced" in err, err
+    assert {p: p.read_bytes() for p in (sign, table)} == before
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["graph", PAPER, "--format", "json"], "out.json"),
+    (["format", PAPER], "out.sign"),
+    (["render", PAPER, "--world", "paper"], "out.png"),
+    (["experience", PAPER, "--agent", "typeA", "--table", "{table}", "--run", "0", "facts"], "out.sign"),
+    (["transfer", PAPER, "--source", "typeA", "--target", "typeB", "--table", "{table}"], "out.npz"),
+])
+def test_an_existing_output_is_replaced_only_with_force(tmp_path, capsys, argv, name):
+    from semiotics.cli.main import main
+
+    table = _saved_typea_table(tmp_path)
+    target = tmp_path / name
+    target.write_bytes(b"mine")
+    argv = [str(a).replace("{table}", str(table)) for a in argv] + ["-o", str(target)]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert err == f"error: '{target}' exists; not replaced\ngive --force to replace it, or another -o\n"
+    assert target.read_bytes() == b"mine"
+    assert main([*argv, "--force"]) == 0, capsys.readouterr().err
+    assert target.read_bytes() != b"mine"
+
+
+def test_plot_refuses_to_replace_a_file_it_reads(tmp_path, capsys):
+    from semiotics.cli.main import main
+
+    folder = tmp_path / "fig4"
+    assert main(["run", str(PAPER), "-e", "fig4", "--runs", "2", "--steps", "600", "--episode", "300",
+                 "-o", str(tmp_path), "-q"]) == 0
+    curves = (folder / "curves.csv").read_bytes()
+    assert main(["plot", str(folder), "-o", str(folder / "curves.csv"), "--force"]) == 1
+    assert "it is an input of the command (DIR)" in capsys.readouterr().err
+    assert (folder / "curves.csv").read_bytes() == curves
+
+
+def test_run_help_says_it_runs_team_experiments_too(capsys):
+    from semiotics.cli.main import main
+
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "run experiments, transfer and team:" in text
+
+
+def test_generates_says_when_the_list_was_cut(capsys):
+    from semiotics.cli.main import main
+
+    argv = ["generates", str(PAPER), "--source", "typeA", "--target", "typeB", "--state", "@,F,0,0,0"]
+    assert main([*argv, "--count"]) == 0
+    total = int(capsys.readouterr().out)
+    assert main([*argv, "--limit", "3"]) == 0
+    out, err = capsys.readouterr()
+    assert len(out.splitlines()) == 3 and err == f"... 3 of {total} source states shown (--limit 3)\n"
+    assert main([*argv, "--limit", str(total)]) == 0
+    out, err = capsys.readouterr()
+    assert len(out.splitlines()) == total and err == ""
+
+
+def test_a_team_run_of_one_run_says_it_has_no_interval(tmp_path, capsys):
+    from semiotics.cli.main import main
+
+    assert main(["run", str(ROOT / "examples" / "team.sign"), "-e", "pair", "--runs", "1", "--steps", "400",
+                 "--episode", "200", "-o", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "(one run: no interval)" in out and "nan" not in out
+    assert "food per episode of each agent; mean [95% t interval over runs]" in out and "±" not in out
+
+
+def test_a_team_sweep_does_not_claim_plots(tmp_path, capsys):
+    from semiotics.cli.main import main
+
+    assert main(["sweep", str(ROOT / "examples" / "team.sign"), "-e", "pair", "--grid", "learner.greedy.alpha=0.1,0.3",
+                 "--runs", "2", "--set", "experiment.pair.steps=400", "--set", "experiment.pair.episode=200",
+                 "-o", str(tmp_path), "-q"]) == 0
+    assert main(["sweep", str(ROOT / "examples" / "team.sign"), "-e", "pair", "--grid", "learner.greedy.alpha=0.1,0.3",
+                 "--runs", "2", "--set", "experiment.pair.steps=400", "--set", "experiment.pair.episode=200",
+                 "-o", str(tmp_path), "--resume"]) == 0
+    out = capsys.readouterr().out
+    assert f"sweep.csv, summary.csv and sweep.json in {tmp_path}/" in out and "plots" not in out
+    assert not list(tmp_path.glob("*.png"))
+
+
+@pytest.mark.parametrize("rules, hint", [
+    ("p(?x, ?y) :- a(?x), a(?y).", "the rule joins 2 atoms that share no variable"),
+    (" ".join(f"e({i}, {i + 1})." for i in range(300)) + "\nt(?x, ?y) :- e(?x, ?y).\nt(?x, ?z) :- t(?x, ?y), e(?y, ?z).",
+     "the rule is recursive: it derives up to one fact per combination"),
+    ("n(?y) :- n(?x), a(?d), ?y = ?x * 300 + ?d.\nn(0).", "the rule is recursive and computes new numbers"),
+])
+def test_the_fact_budget_hint_names_what_in_the_rule_grows(tmp_path, rules, hint):
+    facts = " ".join(f"a({i})." for i in range(300))
+    path = write(tmp_path / "grow.sign", facts + "\n" + rules + "\n")
+    code, _, err, _ = semiotics("check", path, "--max-facts", "20000")
+    first_error(err, path)
+    assert code == 1 and "fact budget exceeded" in err and err.splitlines()[3].startswith(hint), err
+    if "arithmetic" not in hint and "numbers" not in hint:
+        assert "arithmetic" not in err
+
+
+def test_a_sensor_repeated_thousands_of_times_is_one_error_at_once(tmp_path):
+    path = write(tmp_path / "rep.sign", "sign C { percept cell(0, 1) }\nsign A { percept " + ", ".join(["C"] * 20000) + " }\n")
+    code, _, err, took = semiotics("check", path)
+    line = first_error(err, path)
+    assert code == 1 and ":2:21: error: sensor 'C' appears twice in the percept of 'A' (19998 more repeats follow)" in line
+    assert err.count("error:") == 1 and took < 5 * _startup() + 2, took
+
+
+def test_thousands_of_errors_are_reported_in_linear_time(tmp_path):
+    path = write(tmp_path / "unknown.sign", "sign A { percept " + ", ".join(f"C{i}" for i in range(5000)) + " }\n")
+    code, _, err, took = semiotics("check", path)
+    assert code == 1 and err.count(": error: ") == 5000 and took < 10 * _startup() + 5, took
+
+
+def _resigned_with_the_experiment_key(run_file: Path, key: str, new_scheme: bool) -> None:
+    """Rewrite a run file's curve and sign it again with ``key`` (what sits in the output folder)."""
+    import hashlib
+    import hmac
+
+    import numpy as np
+
+    with np.load(run_file) as archive:
+        data = {k: archive[k] for k in archive.files}
+    data["curve_target"] = data["curve_target"] + 7.0
+    arrays = {k: v for k, v in data.items() if not k.startswith("meta_")}
+    mac = hmac.new(key.encode(), digestmod=hashlib.sha256)
+    index, seed = int(data["meta_run"]), int(data["meta_seed"])
+    mac.update((f"key {key}\nrun {index} seed {seed}\n" if new_scheme else f"run {index} seed {seed}\n").encode())
+    for name in sorted(arrays):
+        array = np.ascontiguousarray(arrays[name])
+        mac.update(f"{name} {array.dtype.str} {array.shape}\n".encode())
+        mac.update(array.tobytes())
+    data["meta_digest"] = np.array(mac.hexdigest())
+    with open(run_file, "wb") as handle:
+        np.savez(handle, **data)
+
+
+#: Seconds a small run may take here (a loaded machine; the checks themselves end in about one).
+RUN_BOUND = 4 * BOUND
+CHECKPOINT_RUN = ["run", PAPER, "--experiment", "fig4", "--steps", "1000", "--runs", "2", "--episode", "500", "-q",
+                  "--out", "out"]
+
+
+@pytest.fixture(scope="module")
+def genuine(tmp_path_factory):
+    where = tmp_path_factory.mktemp("genuine")
+    code, _, err, _ = semiotics(*CHECKPOINT_RUN, cwd=where, bound=RUN_BOUND)
+    assert code == 0, err
+    return where
+
+
+@pytest.mark.parametrize("new_scheme", [False, True])
+def test_a_checkpoint_re_signed_with_the_key_in_the_output_folder_is_not_used(genuine, tmp_path, new_scheme):
+    shutil.copytree(genuine / "out", tmp_path / "out")
+    runs = tmp_path / "out" / "fig4" / "runs"
+    _resigned_with_the_experiment_key(runs / "run_00001.npz", (runs / "key.txt").read_text().strip(), new_scheme)
+    code, _, err, _ = semiotics(*CHECKPOINT_RUN, "--resume", "--strict", cwd=tmp_path, bound=RUN_BOUND)
+    assert code == 1 and "run_00001.npz: its arrays do not match its digest" in err, err
+    code, _, err, _ = semiotics(*CHECKPOINT_RUN, "--resume", cwd=tmp_path, bound=RUN_BOUND)
+    assert code == 0 and "warning:" in err and "run_00001.npz" in err and "computed again" in err, err
+    for name in ("curves.csv", "metrics.json"):  # the uninterrupted run's results: the forgery was not used
+        assert (tmp_path / "out" / "fig4" / name).read_bytes() == (genuine / "out" / "fig4" / name).read_bytes()
+
+
+def test_a_checkpoint_of_another_user_is_computed_again_with_a_warning(genuine, tmp_path):
+    shutil.copytree(genuine / "out", tmp_path / "out")
+    other = {"SEMIOTICS_CHECKPOINT_SECRET": str(tmp_path / "other-user" / "checkpoint.secret")}
+    code, _, err, _ = semiotics(*CHECKPOINT_RUN, "--resume", cwd=tmp_path, env=other, bound=RUN_BOUND)
+    assert code == 0 and err.count("computed again") == 2, err  # both run files, signed with our secret
+    secret = tmp_path / "other-user" / "checkpoint.secret"
+    assert secret.stat().st_mode & 0o777 == 0o600 and len(secret.read_bytes()) == 32
+    for name in ("curves.csv", "metrics.json"):
+        assert (tmp_path / "out" / "fig4" / name).read_bytes() == (genuine / "out" / "fig4" / name).read_bytes()
+
+
+def test_a_checkpoint_secret_that_is_a_link_or_not_private_is_refused(genuine, tmp_path):
+    shutil.copytree(genuine / "out", tmp_path / "out")
+    secret = tmp_path / "secret"
+    secret.write_bytes(os.urandom(32))
+    secret.chmod(0o644)
+    code, _, err, _ = semiotics(*CHECKPOINT_RUN, "--resume", cwd=tmp_path, env={"SEMIOTICS_CHECKPOINT_SECRET": str(secret)},
+                                bound=RUN_BOUND)
+    assert code == 1 and f"the checkpoint secret {secret} is not private to you" in err, err
+    secret.chmod(0o600)
+    os.symlink(secret, tmp_path / "link")
+    code, _, err, _ = semiotics(*CHECKPOINT_RUN, "--resume", cwd=tmp_path,
+                                env={"SEMIOTICS_CHECKPOINT_SECRET": str(tmp_path / "link")}, bound=RUN_BOUND)
+    assert code == 1 and "cannot read the checkpoint secret" in err and "Traceback" not in err, err

@@ -3,9 +3,21 @@
 Each run file holds the run's arrays (``curve_ARM``; ``q_ARM``, ``counts_ARM``
 with saved tables) and a stamp: its run index, the experiment's seed, the
 experiment's key (:func:`~semiotics.learning.experiments.provenance.checkpoint_key`)
-and an HMAC-SHA256 of its arrays keyed by that key. On resume every file is
-checked against all of them before it is kept (:func:`prepare_runs`). While an
-experiment runs, its output folder is locked (:func:`lock_folder`).
+and an HMAC-SHA256 of its arrays. On resume every file is checked against all
+of them before it is kept (:func:`prepare_runs`). While an experiment runs, its
+output folder is locked (:func:`lock_folder`).
+
+The threat model: whoever can write into the output folder (a shared results
+folder) must not be able to plant a run file that ``--resume`` keeps. The
+experiment's key is no secret (it is a digest of the settings and inputs, and
+``key.txt`` sits beside the runs), so the HMAC is keyed by a **secret of the
+user**, 32 random bytes in a file of the user's configuration folder
+(:func:`checkpoint_secret`; ``SEMIOTICS_CHECKPOINT_SECRET`` names another file),
+created readable by its owner only, never through a link. A run file made by
+another user, on another machine, or forged with the experiment's key fails
+the digest: it is computed again with a warning, or refused with ``--strict``.
+Someone who can read your configuration folder can forge your checkpoints;
+nobody else can.
 """
 
 from __future__ import annotations
@@ -15,7 +27,9 @@ import hmac
 import io
 import os
 import re
+import secrets
 import shutil
+import stat
 import warnings
 import zipfile
 import zlib
@@ -40,8 +54,82 @@ from semiotics.positions import Position
 __all__ = ["write_run", "load_run", "prepare_runs", "read_key", "save_run", "lock_folder"]
 
 
+#: Bytes of the user's checkpoint secret.
+_SECRET_BYTES = 32
+_SECRETS: dict[str, bytes] = {}
+
+
+def checkpoint_secret() -> bytes:
+    """The user's secret that keys the run files' digests (created on first use).
+
+    It is the file ``SEMIOTICS_CHECKPOINT_SECRET`` names, else ``checkpoint.secret``
+    in the user's configuration folder (``platformdirs``), outside every output
+    folder. It is created with mode 0600 by a rename of a complete file (two
+    processes creating it at once agree on one), and read only if it is a
+    regular file, not a link, owned by the user and private to them.
+
+    Raises
+    ------
+    ConfigurationError
+        When the file is a link, not a regular file, not the user's, readable by
+        others, or of the wrong size.
+    """
+    path = os.environ.get("SEMIOTICS_CHECKPOINT_SECRET")
+    if not path:
+        from platformdirs import user_config_dir
+
+        path = os.path.join(user_config_dir("semiotics", appauthor=False), "checkpoint.secret")
+    found = _SECRETS.get(path)
+    if found is not None:
+        return found
+    hint = f"delete {path} (a new secret is made; run files signed with the old one are computed again)"
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        _create_secret(path)
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0))
+    except OSError as err:
+        raise ConfigurationError(f"cannot read the checkpoint secret {path}: {err.strerror or err}", None,
+                                 hint) from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigurationError(f"the checkpoint secret {path} is not a regular file", None, hint)
+        if hasattr(os, "getuid") and (info.st_uid != os.getuid() or info.st_mode & 0o077):
+            raise ConfigurationError(f"the checkpoint secret {path} is not private to you (owner {info.st_uid}, "
+                                     f"mode {stat.S_IMODE(info.st_mode):o})", None, hint)
+        secret = os.read(fd, _SECRET_BYTES + 1)
+    finally:
+        os.close(fd)
+    if len(secret) != _SECRET_BYTES:
+        raise ConfigurationError(f"the checkpoint secret {path} holds {len(secret)} bytes, not {_SECRET_BYTES}",
+                                 None, hint)
+    _SECRETS[path] = secret
+    return secret
+
+
+def _create_secret(path: str) -> None:
+    """Write a new secret at ``path``: a private temporary file, linked into place unless one is there."""
+    folder = os.path.dirname(path) or "."
+    os.makedirs(folder, mode=0o700, exist_ok=True)
+    temporary = os.path.join(folder, f".checkpoint.secret.{os.getpid()}.{secrets.token_hex(4)}")
+    fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
+    try:
+        os.write(fd, secrets.token_bytes(_SECRET_BYTES))
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    try:
+        os.link(temporary, path)  # fails if another process made one first: theirs is kept
+    except FileExistsError:
+        pass
+    finally:
+        os.unlink(temporary)
+
+
 def _digest(key: str, index: int, seed: int, data: Mapping[str, np.ndarray]) -> str:
-    """HMAC-SHA256, keyed by the experiment's key, of a run's index, seed and arrays (names, dtypes, shapes, bytes).
+    """HMAC-SHA256, keyed by the user's secret, of the experiment's key and a run's index, seed and
+    arrays (names, dtypes, shapes, bytes).
 
     Examples
     --------
@@ -51,8 +139,8 @@ def _digest(key: str, index: int, seed: int, data: Mapping[str, np.ndarray]) -> 
     >>> _digest("k", 0, 4, a) == _digest("k", 0, 4, {"curve_target": np.ones(3)})
     False
     """
-    mac = hmac.new(key.encode("utf-8"), digestmod=hashlib.sha256)
-    mac.update(f"run {index} seed {seed}\n".encode())
+    mac = hmac.new(checkpoint_secret(), digestmod=hashlib.sha256)
+    mac.update(f"key {key}\nrun {index} seed {seed}\n".encode())
     for name in sorted(data):
         array = np.ascontiguousarray(data[name])
         mac.update(f"{name} {array.dtype.str} {array.shape}\n".encode())
@@ -115,7 +203,8 @@ def load_run(path: Path, index: int, seed: int, key: str,
             digest = archive["meta_digest"]
             if digest.dtype.kind != "U" or digest.shape != () or not hmac.compare_digest(
                     str(digest), _digest(key, index, seed, data)):
-                raise bad("its arrays do not match its digest (rewritten after it was saved)")
+                raise bad("its arrays do not match its digest (rewritten after it was saved, or saved by another "
+                          "user or on another machine)")
             return data
     except DataError:
         raise

@@ -17,10 +17,13 @@ Examples
 '2.00 [1.50, 2.50] (boot [1.60, 2.40], IQM 2.10)'
 >>> metric_text({"mean": 0.5, "low": 0.25, "high": 0.75}, 2)
 '0.50 [0.25, 0.75]'
+>>> metric_text({"mean": 3.0, "ci_low": float("nan"), "ci_high": float("nan")})
+'3.0 (one run: no interval)'
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Literal
 
@@ -43,6 +46,8 @@ def metric_text(summary: Mapping[str, float], digits: int = 1,
     the bootstrap interval and the IQM (``detail``)."""
     low, high = interval_bounds(summary)
     mean = summary["mean"]
+    if math.isnan(low) or math.isnan(high):  # fewer than two runs: a t interval has no width to show
+        return f"{mean:.{digits}f} (one run: no interval)"
     if form == "pm":
         return f"{mean:.{digits}f}±{(high - low) / 2:.{digits}f}"
     text = f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"

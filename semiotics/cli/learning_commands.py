@@ -273,8 +273,7 @@ def _run(args: argparse.Namespace) -> int:
                 "(more in 'semiotics report')\n")
         if team_rows:
             out(table(team_rows, ("experiment", "agent", "jumpstart", "asymptote", "total food")))
-            out("team experiments: food per episode of each agent; mean ± half-width of the 95% t interval "
-                "over runs\n")
+            out("team experiments: food per episode of each agent; mean [95% t interval over runs]\n")
         out(f"outputs in {args.out}/\n")
     return 0
 
@@ -343,8 +342,6 @@ def _sweep(args: argparse.Namespace) -> int:
     from semiotics.model import load
 
     check_jobs(args.jobs)  # local processes, as for run
-    if args.runs is not None and args.runs <= 0:
-        raise ConfigurationError("--runs must be positive")
     grid = parse_grid(args.grid)
     model = load(Path(args.file))
     experiment_spec(model, args.experiment)  # a transfer or a team experiment
@@ -379,7 +376,9 @@ def _sweep(args: argparse.Namespace) -> int:
         header = ((*(f"total {arm}" for arm in result.results[0].arms),) if team else
                   ("transfer ratio", "jumpstart target", "jumpstart baseline", "P(target > baseline)"))
         out(table(rows, ("cell", *grid.keys, *header)))
-        out(f"(means with 95% t intervals over runs; sweep.csv, summary.csv, sweep.json and plots in {args.out}/)\n")
+        # A team sweep draws no plots (they show transfer ratios): say only what was written.
+        written = "sweep.csv, summary.csv and sweep.json" if team else "sweep.csv, summary.csv, sweep.json and plots"
+        out(f"(means with 95% t intervals over runs; {written} in {args.out}/)\n")
     return 0
 
 
@@ -608,9 +607,10 @@ def _difference_rows(main: dict[str, Any]) -> list[list[str]]:
 
 COMMANDS = (
     Command("render", "draw a world (text, png) or animate an agent in it (gif)", _render_args, _render),
-    Command("run", "run transfer experiments: curves.csv, metrics.json, curves.png, config.json per experiment", run_arguments, _run),
+    Command("run", "run experiments, transfer and team: curves.csv, metrics.json, curves.png, config.json per "
+                   "experiment", run_arguments, _run),
     Command("sweep", "a grid of overrides, each cell a full experiment, run by run (locally or on Dask): "
-                     "sweep.csv, summary.csv, sweep.json, plots", _sweep_args, _sweep),
+                     "sweep.csv, summary.csv, sweep.json, and plots of a transfer experiment", _sweep_args, _sweep),
     Command("plot", "redraw an experiment's curves from curves.csv, or overlay several experiments", _plot_args, _plot,
             reads_sign=False),
     Command("transfer", "transfer a saved source table to a target agent (Eq. 5 or 6)", _transfer_args, _transfer),

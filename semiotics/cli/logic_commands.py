@@ -214,6 +214,8 @@ def _generates(args: argparse.Namespace) -> int:
     shown = 0
     for state in mapping.generates(args.state):
         if args.limit is not None and shown >= args.limit:
+            # Said on standard error: standard output stays one state per line.
+            sys.stderr.write(f"... {shown} of {mapping.count(args.state)} source states shown (--limit {args.limit})\n")
             break
         sys.stdout.write(",".join(_labels(mapping.source_axes, state)) + "\n")
         shown += 1

@@ -21,7 +21,7 @@ from semiotics.cli import (
     team_commands,
 )
 from semiotics.cli.options import load_options
-from semiotics.cli.output import Command
+from semiotics.cli.output import Command, check_destinations
 from semiotics.errors import SemioticsError, UsageError
 from semiotics.limits import Limits, use_limits
 from semiotics.version import package_version
@@ -48,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every command (``semiotics --help`` and the reference pages)."""
     parser = argparse.ArgumentParser(
         prog="semiotics",
-        description="Sign-based world models: parse, query, infer, and run transfer experiments.",
+        description="Sign-based world models: parse, query, infer, and run transfer and team experiments.",
         epilog="Options and positionals mix in any order after COMMAND; 'semiotics COMMAND --help' "
                "lists a command's options.",
     )
@@ -108,6 +108,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_arguments(argv)
     try:
         with use_limits(_limits(args)):
+            check_destinations(args)
             return int(args.handler(args))
     except UsageError as err:  # bad usage found after parsing: the command's usage line, exit 2
         command = _command_parser(build_parser(), args.command)

@@ -228,5 +228,7 @@ def seed_option(p: argparse.ArgumentParser, text: str) -> None:
 
 
 def output_option(p: argparse.ArgumentParser, metavar: str, text: str, *, required: bool = False) -> None:
-    """``-o/--output FILE``: the one file a command writes."""
+    """``-o/--output FILE``: the one file a command writes, and ``--force`` to replace one that exists
+    (see :func:`semiotics.cli.output.check_destinations`)."""
     p.add_argument("-o", "--output", metavar=metavar, type=path_text, required=required, help=text)
+    p.add_argument("--force", action="store_true", help=f"replace {metavar} if it exists (never an input of the command)")

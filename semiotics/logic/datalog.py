@@ -33,7 +33,7 @@ from itertools import chain, filterfalse
 from typing import Any
 
 from semiotics.errors import ConfigurationError, LogicError, SemioticsError
-from semiotics.grammar.syntax import Aggregate, Atom, Clause, Comparison, Text, Var
+from semiotics.grammar.syntax import Aggregate, Atom, Clause, Comparison, Const, Text, Var
 from semiotics.limits import current_limits, how_to_raise
 from semiotics.logic.arithmetic import COMPARISONS, compare, compile_expression, out_of_range
 from semiotics.logic.checks import (
@@ -216,10 +216,47 @@ def raise_budget(clause: Clause, max_facts: int, reached: int, db: Database | No
         f"fact budget exceeded: {reached} facts (more than max_facts={max_facts}) "
         f"while evaluating the rule {clause}",
         clause.position,
-        "a recursive rule with arithmetic can derive facts without end: bound it with a comparison "
-        f"(e.g. ?n < 100), or {how_to_raise('max_facts')} (evaluate(..., max_facts=N) in Python)",
+        f"{budget_cause(clause)}, or {how_to_raise('max_facts')} (evaluate(..., max_facts=N) in Python)",
         code="fact-budget",
     )
+
+
+def budget_cause(clause: Clause) -> str:
+    """What in ``clause`` can derive many facts, in words, for the fact-budget error's hint.
+
+    Examples
+    --------
+    >>> from semiotics.grammar.parser import parse
+    >>> def rule(text): return parse(text).statements[0]
+    >>> budget_cause(rule("n(?y) :- n(?x), ?y = ?x + 1."))
+    'the rule is recursive and computes new numbers, so it can derive facts without end: bound it with a comparison (e.g. ?x < 100)'
+    >>> budget_cause(rule("p(?x, ?z) :- p(?x, ?y), e(?y, ?z)."))
+    'the rule is recursive: it derives up to one fact per combination of the values it reaches (a transitive closure grows as the square of its nodes): narrow it with a comparison or a more selective atom'
+    >>> budget_cause(rule("p(?x, ?y) :- a(?x), b(?y)."))
+    'the rule joins 2 atoms that share no variable: it derives every combination of their facts; join them on a shared variable or narrow them with a comparison'
+    """
+    atoms = [lit for lit in clause.body if isinstance(lit, Atom)]
+    recursive = any(a.predicate == clause.head.predicate for a in atoms)
+    arithmetic = bool(clause.head_expressions) or any(
+        isinstance(lit, Comparison) and lit.op == "=" and not all(isinstance(t, (Var, Const)) for t in (lit.left, lit.right))
+        for lit in clause.body)
+    if recursive and arithmetic:
+        return ("the rule is recursive and computes new numbers, so it can derive facts without end: "
+                "bound it with a comparison (e.g. ?x < 100)")
+    if recursive:
+        return ("the rule is recursive: it derives up to one fact per combination of the values it reaches "
+                "(a transitive closure grows as the square of its nodes): narrow it with a comparison or a more "
+                "selective atom")
+    seen: set[str] = set()
+    shared = False
+    for atom in atoms:
+        names = set(atom.named_variables())
+        shared = shared or bool(names & seen)
+        seen |= names
+    if len(atoms) >= 2 and not shared:
+        return (f"the rule joins {len(atoms)} atoms that share no variable: it derives every combination of "
+                "their facts; join them on a shared variable or narrow them with a comparison")
+    return "the rule derives one fact per match of its body: narrow it with a comparison or a more selective atom"
 
 
 _LOW, _HIGH = -(2**63), 2**63 - 1

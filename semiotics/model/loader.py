@@ -320,17 +320,20 @@ def _sign_from_decl(decl: SignDecl, errors: list[SemioticsError]) -> Sign:
         if lists:
             sensors = lists[0].names
             sensor_positions = lists[0].positions
-            seen: dict[str, int] = {}
-            for i, name in enumerate(sensors):
-                if name in seen:
-                    where = lists[0].positions[i] if i < len(lists[0].positions) else lists[0].position
-                    errors.append(
-                        ConfigurationError(
-                            f"sensor '{name}' appears twice in the percept of '{decl.name}'",
-                            where,
-                        )
+            # One error per agent, at the first repeat (thousands of repeats: one report, in linear time).
+            seen: set[str] = set()
+            repeats = [i for i, name in enumerate(sensors) if name in seen or seen.add(name)]
+            if repeats:
+                i = repeats[0]
+                where = lists[0].positions[i] if i < len(lists[0].positions) else lists[0].position
+                more = f" ({len(repeats) - 1} more repeats follow)" if len(repeats) > 1 else ""
+                errors.append(
+                    ConfigurationError(
+                        f"sensor '{sensors[i]}' appears twice in the percept of '{decl.name}'{more}",
+                        where,
+                        "each sensor is one axis of the agent's state: list it once",
                     )
-                seen[name] = i
+                )
     if decl.actions:
         if kind != "object" or len(decl.actions) > 1:
             errors.append(
