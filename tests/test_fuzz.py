@@ -216,7 +216,8 @@ def test_fuzzed_text_meets_only_our_errors():
 # ---- hostile text: what the second red-team pass found -------------------------------
 
 OPERATORS = st.sampled_from([" + ", " - ", " * ", " / ", " % ", "-", " - -"])
-CONTROL = st.sampled_from(["\x00", "\x01", "\x07", "\x1b", "\x7f", "\r", "\t", "\u2028", "\ufeff", "\\x00"])
+CONTROL = st.sampled_from(["\x00", "\x01", "\x07", "\x1b", "\x7f", "\r", "\t", "\u2028", "\ufeff", "\\x00",
+                           "\x85", "\u202e", "\ufffe", "\U0010ffff", "\x0c"])
 
 
 @st.composite
@@ -264,7 +265,27 @@ def runaway_arithmetic(draw):
     return f"n({start}).\nn(?y) :- n(?x){bound}, ?y = {step}.\nquery n(?v).\n"
 
 
-HOSTILE_TEXT = st.one_of(expression_chain(), whitespace_run(), control_characters(), runaway_arithmetic())
+@st.composite
+def long_bodies(draw):
+    """A rule (or an aggregate) of hundreds of body literals, around the limit max_body_literals."""
+    count = draw(st.sampled_from([1, 99, 100, 101, 500, 2000]))
+    atom = draw(st.sampled_from(["a(?x{i})", "a(?x)", "not b(?x{i})", "?x{i} = 1"]))
+    literals = ", ".join(atom.format(i=i) for i in range(count))
+    if draw(st.booleans()):
+        return f"a(1).\nz(?n) :- a(?y), ?n = count : {{ {literals} }}.\n"
+    return f"a(1).\nz(?x) :- a(?x), {literals}.\n"
+
+
+@st.composite
+def repeated_sensors(draw):
+    """An agent whose percept repeats one sensor, or lists thousands of unknown ones."""
+    count = draw(st.sampled_from([2, 100, 5000, 20000]))
+    names = ["C"] * count if draw(st.booleans()) else [f"C{i}" for i in range(min(count, 3000))]
+    return "sign C { percept cell(0, 1) }\nsign A { percept " + ", ".join(names) + " }\n"
+
+
+HOSTILE_TEXT = st.one_of(expression_chain(), whitespace_run(), control_characters(), runaway_arithmetic(),
+                         long_bodies(), repeated_sensors())
 
 
 @seed(SEED)

@@ -322,7 +322,11 @@ def _sign_from_decl(decl: SignDecl, errors: list[SemioticsError]) -> Sign:
             sensor_positions = lists[0].positions
             # One error per agent, at the first repeat (thousands of repeats: one report, in linear time).
             seen: set[str] = set()
-            repeats = [i for i, name in enumerate(sensors) if name in seen or seen.add(name)]
+            repeats = []
+            for i, name in enumerate(sensors):
+                if name in seen:
+                    repeats.append(i)
+                seen.add(name)
             if repeats:
                 i = repeats[0]
                 where = lists[0].positions[i] if i < len(lists[0].positions) else lists[0].position
