@@ -288,7 +288,7 @@ def test_a_read_only_output_file_is_not_replaced_for_a_user(shared):
     target.write_text("mine\n")
     target.chmod(0o444)
     shared.chmod(0o555)  # nobody may not create the temporary file beside it either
-    code, err = _as_nobody(["graph", "paper.sign", "-o", "graph.json"], shared)
+    code, err = _as_nobody(["graph", "paper.sign", "-o", "graph.json", "--force"], shared)
     lines = [line for line in err.splitlines() if line.strip()]
     assert code == 1 and len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err, err
     assert target.read_text() == "mine\n"

@@ -82,7 +82,7 @@ def test_a_sweep_cell_link_is_refused(tmp_path):
 
 def test_a_named_output_replaces_a_link_never_writes_through_it(tmp_path, victim):
     os.symlink(victim, tmp_path / "world.png")
-    proc = semiotics("render", PAPER, "--world", "paper", "-o", "world.png", cwd=tmp_path)
+    proc = semiotics("render", PAPER, "--world", "paper", "-o", "world.png", "--force", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert not (tmp_path / "world.png").is_symlink()
     assert (tmp_path / "world.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
