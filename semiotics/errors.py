@@ -15,6 +15,7 @@ every layer raises the same errors.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
@@ -27,8 +28,10 @@ __all__ = [
     "SignReferenceError",
     "LogicError",
     "ConfigurationError",
+    "UsageError",
     "DataError",
     "ErrorGroup",
+    "visible",
 ]
 
 
@@ -91,16 +94,18 @@ class SemioticsError(Exception):
         """Return the full report: location, message, source line, caret, hint."""
         pos = self.position
         if pos is None:
-            head = f"error: {self.message}"
-            return head if self.hint is None else f"{head}\n{self.hint}"
-        lines = [f"{pos}: error: {self.message}"]
+            head = visible(f"error: {self.message}", keep="\n")
+            return head if self.hint is None else f"{head}\n{visible(self.hint, keep=chr(10))}"
+        lines = [visible(f"{pos}: error: {self.message}", keep="\n")]
         source_line = pos.source_line()
         if source_line is not None:
             shown, caret = _excerpt(source_line.expandtabs(1).rstrip("\n"), max(pos.column - 1, 0))
+            # Control characters are shown escaped (a file cannot clear the terminal); the caret follows.
+            shown, caret = visible(shown), len(visible(shown[:caret]))
             lines.append(f"    {shown}")
             lines.append("    " + " " * caret + "^")
         if self.hint:
-            lines.append(self.hint)
+            lines.append(visible(self.hint, keep="\n"))
         return "\n".join(lines)
 
     def sort_key(self) -> tuple[str, int, int]:
@@ -109,6 +114,28 @@ class SemioticsError(Exception):
         if pos is None:
             return ("\uffff", 0, 0)
         return (pos.file, pos.line, pos.column)
+
+
+#: Characters shown escaped in reports: C0 and C1 controls, DEL, the format
+#: characters that reorder or hide text (bidirectional overrides, zero widths,
+#: line separators), and the Unicode noncharacters.
+_HIDDEN = re.compile("[\x00-\x1f\x7f-\x9f\u200b-\u200f\u2028-\u202e\u2066-\u2069\ufeff\ufdd0-\ufdef"
+                     + "".join(chr(p * 0x10000 + 0xFFFE) + chr(p * 0x10000 + 0xFFFF) for p in range(17)) + "]")
+
+
+def visible(text: str, keep: str = "") -> str:
+    r"""``text`` with every control character (but those in ``keep``) written as an escape.
+
+    Examples
+    --------
+    >>> visible("a\x1b[2Jb\u202e")
+    'a\\x1b[2Jb\\u202e'
+    >>> visible("two\nlines", keep="\n")
+    'two\nlines'
+    """
+    if text.isprintable() or _HIDDEN.search(text) is None:  # (controls, format characters, noncharacters: not printable)
+        return text
+    return _HIDDEN.sub(lambda m: m.group() if m.group() in keep else ascii(m.group())[1:-1], text)
 
 
 _EXCERPT = 100  # characters of a long source line shown either side of the column
@@ -153,6 +180,13 @@ class ConfigurationError(SemioticsError):
     """Raised for settings that are unknown, missing, of the wrong type or out
     of range (world, learner and experiment blocks, CLI options, API
     arguments)."""
+
+
+class UsageError(ConfigurationError):
+    """Raised for a command line whose options do not go together, or whose value
+    the parser could not judge alone (an empty output path): bad usage, exit status 2."""
+
+    default_code = "bad-usage"
 
 
 class DataError(SemioticsError):

@@ -11,6 +11,7 @@ from semiotics.cli.format import metric_text
 from semiotics.cli.options import (
     budget_options,
     experiment_options,
+    int_range,
     natural_int,
     output_option,
     overrides_option,
@@ -21,7 +22,7 @@ from semiotics.cli.options import (
 )
 from semiotics.cli.output import Command, out, table, write_output
 from semiotics.cli.progress_lines import ProgressLines, SweepLines
-from semiotics.errors import ConfigurationError, DataError
+from semiotics.errors import ConfigurationError, DataError, UsageError
 
 __all__ = ["COMMANDS"]
 
@@ -128,6 +129,13 @@ def _render(args: argparse.Namespace) -> int:
 
 # ---- run ---------------------------------------------------------------------------
 
+def _replicates(text: str) -> int:
+    """The type of ``--replicate``: from 2 to MAX_REPLICATES (read only when the flag is given)."""
+    from semiotics.learning.replicate import MAX_REPLICATES
+
+    return int_range(2, MAX_REPLICATES)(text)
+
+
 def run_arguments(p: argparse.ArgumentParser, *, replicate: bool = True) -> None:
     """The options of ``run`` (``team`` takes them too, but ``--replicate``, which pools transfer experiments)."""
     p.add_argument("file", nargs="?", metavar="FILE", help="default: the paper's experiments (a copy of examples/paper.sign)")
@@ -144,7 +152,7 @@ def run_arguments(p: argparse.ArgumentParser, *, replicate: bool = True) -> None
     overrides_option(p, "change any setting of any world, learner or experiment block (repeatable), "
                         "e.g. --set learner.greedy.alpha=0.3; recorded in config.json")
     if replicate:
-        p.add_argument("--replicate", type=int, metavar="N",
+        p.add_argument("--replicate", type=_replicates, metavar="N",
                        help="run each transfer experiment under N master seeds into DIR/NAME/rep_K/ and pool them "
                             "run by run (DIR/NAME/metrics.json: pooled and per-replicate figures)")
     quiet_option(p)
@@ -211,6 +219,9 @@ def _run(args: argparse.Namespace) -> int:
     )
     from semiotics.model import load
 
+    if args.strict and not args.resume:
+        raise UsageError("--strict applies to --resume (it refuses a damaged run file instead of computing it "
+                         "again); without --resume no run file is read")
     check_jobs(args.jobs, args.force_jobs)
     path = Path(args.file) if args.file else _default_file()
     model = load(path)
@@ -268,18 +279,15 @@ def _run(args: argparse.Namespace) -> int:
                 "(more in 'semiotics report')\n")
         if team_rows:
             out(table(team_rows, ("experiment", "agent", "jumpstart", "asymptote", "total food")))
-            out("team experiments: food per episode of each agent; mean ± half-width of the 95% t interval "
-                "over runs\n")
+            out("team experiments: food per episode of each agent; mean [95% t interval over runs]\n")
         out(f"outputs in {args.out}/\n")
     return 0
 
 
 def _replicated(model: Any, names: list[str], args: argparse.Namespace, overrides: dict[str, Any]) -> int:
     """``run --replicate N``: each experiment under N master seeds, pooled (semiotics.learning.replicate)."""
-    from semiotics.learning.replicate import MAX_REPLICATES, run_replicates
+    from semiotics.learning.replicate import run_replicates
 
-    if not 2 <= args.replicate <= MAX_REPLICATES:
-        raise ConfigurationError(f"--replicate must be from 2 to {MAX_REPLICATES}, not {args.replicate}")
     rows = []
     for name in names:
         def started(k: int, n: int, name: str = name) -> None:
@@ -321,7 +329,7 @@ def _sweep_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--grid", action="append", required=True, metavar="KIND.NAME.SETTING=V1,V2,...",
                    help="a swept setting and its values (repeatable: the cells are every combination)")
     overrides_option(p, "a setting changed in every cell (repeatable)")
-    p.add_argument("--runs", type=int, metavar="N", help="runs per cell (default: the experiment's)")
+    p.add_argument("--runs", type=positive_int, metavar="N", help="runs per cell (default: the experiment's)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--jobs", type=positive_int, default=1, metavar="N",
                        help="local worker processes, no Dask (default 1)")
@@ -340,8 +348,6 @@ def _sweep(args: argparse.Namespace) -> int:
     from semiotics.model import load
 
     check_jobs(args.jobs)  # local processes, as for run
-    if args.runs is not None and args.runs <= 0:
-        raise ConfigurationError("--runs must be positive")
     grid = parse_grid(args.grid)
     model = load(Path(args.file))
     experiment_spec(model, args.experiment)  # a transfer or a team experiment
@@ -376,7 +382,9 @@ def _sweep(args: argparse.Namespace) -> int:
         header = ((*(f"total {arm}" for arm in result.results[0].arms),) if team else
                   ("transfer ratio", "jumpstart target", "jumpstart baseline", "P(target > baseline)"))
         out(table(rows, ("cell", *grid.keys, *header)))
-        out(f"(means with 95% t intervals over runs; sweep.csv, summary.csv, sweep.json and plots in {args.out}/)\n")
+        # A team sweep draws no plots (they show transfer ratios): say only what was written.
+        written = "sweep.csv, summary.csv and sweep.json" if team else "sweep.csv, summary.csv, sweep.json and plots"
+        out(f"(means with 95% t intervals over runs; {written} in {args.out}/)\n")
     return 0
 
 
@@ -605,9 +613,10 @@ def _difference_rows(main: dict[str, Any]) -> list[list[str]]:
 
 COMMANDS = (
     Command("render", "draw a world (text, png) or animate an agent in it (gif)", _render_args, _render),
-    Command("run", "run transfer experiments: curves.csv, metrics.json, curves.png, config.json per experiment", run_arguments, _run),
+    Command("run", "run experiments, transfer and team: curves.csv, metrics.json, curves.png, config.json per "
+                   "experiment", run_arguments, _run),
     Command("sweep", "a grid of overrides, each cell a full experiment, run by run (locally or on Dask): "
-                     "sweep.csv, summary.csv, sweep.json, plots", _sweep_args, _sweep),
+                     "sweep.csv, summary.csv, sweep.json, and plots of a transfer experiment", _sweep_args, _sweep),
     Command("plot", "redraw an experiment's curves from curves.csv, or overlay several experiments", _plot_args, _plot,
             reads_sign=False),
     Command("transfer", "transfer a saved source table to a target agent (Eq. 5 or 6)", _transfer_args, _transfer),

@@ -33,7 +33,7 @@ from itertools import chain, filterfalse
 from typing import Any
 
 from semiotics.errors import ConfigurationError, LogicError, SemioticsError
-from semiotics.grammar.syntax import Aggregate, Atom, Clause, Comparison, Text, Var
+from semiotics.grammar.syntax import Aggregate, Atom, Clause, Comparison, Const, Text, Var
 from semiotics.limits import current_limits, how_to_raise
 from semiotics.logic.arithmetic import COMPARISONS, compare, compile_expression, out_of_range
 from semiotics.logic.checks import (
@@ -41,6 +41,7 @@ from semiotics.logic.checks import (
     aggregate_clause,
     aggregate_groups,
     check_arities,
+    check_body_size,
     check_safety,
     stratify,
 )
@@ -93,6 +94,9 @@ DEFAULT_MAX_FACTS = 5_000_000
 
 #: Candidates a plan may add between two looks at the clock.
 _CHUNK = 1 << 16
+#: Rows a plan may match (kept or not) between two looks at the clock: a join
+#: that derives nothing still looks at it, within a fraction of a second.
+_WORK = 1 << 14
 
 
 class _Clock:
@@ -139,6 +143,15 @@ class _Budget:
         self.plan: Plan | None = None
         self.known: set[Row] = set()
         self.pending: set[Row] | frozenset[Row] = frozenset()
+        self.work = 0  # rows matched so far (see look)
+        self.next_look = _WORK
+
+    def look(self) -> None:
+        """Called when ``work`` passes ``next_look``: look at the clock (rows
+        matched count as work whether or not they yield a candidate)."""
+        self.next_look = self.work + _WORK
+        if self.clock is not None and self.plan is not None:
+            self.clock.check(self.plan.clause)
 
     def reset(self, used: int, plan: Plan, known: set[Row], pending: set[Row] | frozenset[Row]) -> None:
         """Start a plan's run in a round with ``used`` facts so far."""
@@ -203,10 +216,47 @@ def raise_budget(clause: Clause, max_facts: int, reached: int, db: Database | No
         f"fact budget exceeded: {reached} facts (more than max_facts={max_facts}) "
         f"while evaluating the rule {clause}",
         clause.position,
-        "a recursive rule with arithmetic can derive facts without end: bound it with a comparison "
-        f"(e.g. ?n < 100), or {how_to_raise('max_facts')} (evaluate(..., max_facts=N) in Python)",
+        f"{budget_cause(clause)}, or {how_to_raise('max_facts')} (evaluate(..., max_facts=N) in Python)",
         code="fact-budget",
     )
+
+
+def budget_cause(clause: Clause) -> str:
+    """What in ``clause`` can derive many facts, in words, for the fact-budget error's hint.
+
+    Examples
+    --------
+    >>> from semiotics.grammar.parser import parse
+    >>> def rule(text): return parse(text).statements[0]
+    >>> budget_cause(rule("n(?y) :- n(?x), ?y = ?x + 1."))
+    'the rule is recursive and computes new numbers, so it can derive facts without end: bound it with a comparison (e.g. ?x < 100)'
+    >>> budget_cause(rule("p(?x, ?z) :- p(?x, ?y), e(?y, ?z)."))
+    'the rule is recursive: it derives up to one fact per combination of the values it reaches (a transitive closure grows as the square of its nodes): narrow it with a comparison or a more selective atom'
+    >>> budget_cause(rule("p(?x, ?y) :- a(?x), b(?y)."))
+    'the rule joins 2 atoms that share no variable: it derives every combination of their facts; join them on a shared variable or narrow them with a comparison'
+    """
+    atoms = [lit for lit in clause.body if isinstance(lit, Atom)]
+    recursive = any(a.predicate == clause.head.predicate for a in atoms)
+    arithmetic = bool(clause.head_expressions) or any(
+        isinstance(lit, Comparison) and lit.op == "=" and not all(isinstance(t, (Var, Const)) for t in (lit.left, lit.right))
+        for lit in clause.body)
+    if recursive and arithmetic:
+        return ("the rule is recursive and computes new numbers, so it can derive facts without end: "
+                "bound it with a comparison (e.g. ?x < 100)")
+    if recursive:
+        return ("the rule is recursive: it derives up to one fact per combination of the values it reaches "
+                "(a transitive closure grows as the square of its nodes): narrow it with a comparison or a more "
+                "selective atom")
+    seen: set[str] = set()
+    shared = False
+    for atom in atoms:
+        names = set(atom.named_variables())
+        shared = shared or bool(names & seen)
+        seen |= names
+    if len(atoms) >= 2 and not shared:
+        return (f"the rule joins {len(atoms)} atoms that share no variable: it derives every combination of "
+                "their facts; join them on a shared variable or narrow them with a comparison")
+    return "the rule derives one fact per match of its body: narrow it with a comparison or a more selective atom"
 
 
 _LOW, _HIGH = -(2**63), 2**63 - 1
@@ -274,7 +324,7 @@ def _run_plan(
             if op.key is None:
                 if last:
                     return _bulk_scan(source, tail(level), acc, budget, level == 0)
-                return _scan(source, make(level + 1), check, level == 0)
+                return _scan(source, make(level + 1), check, level == 0, budget)
             get_bucket = _group(source, op.key_positions).get
         else:
             relation = db.relation(op.predicate, op.arity)
@@ -284,19 +334,19 @@ def _run_plan(
                     get_range = _range_getter(column, op.range.op)
                     if last:
                         return _bulk_lookup(get_range, op.range.value, tail(level), acc, budget)
-                    return _lookup(get_range, op.range.value, make(level + 1), check)
+                    return _lookup(get_range, op.range.value, make(level + 1), check, budget)
                 check = _both(op.range.test, check)
                 if last:
                     return _bulk_scan(relation.rows, tail(level, op.range.test), acc, budget, level == 0)
-                return _scan(relation.rows, make(level + 1), check, level == 0)
+                return _scan(relation.rows, make(level + 1), check, level == 0, budget)
             if op.key is None:
                 if last:
                     return _bulk_scan(relation.rows, tail(level), acc, budget, level == 0)
-                return _scan(relation.rows, make(level + 1), check, level == 0)
+                return _scan(relation.rows, make(level + 1), check, level == 0, budget)
             get_bucket = relation.index(op.key_positions).get
         if last:
             return _bulk_lookup(get_bucket, op.key, tail(level), acc, budget)
-        return _lookup(get_bucket, op.key, make(level + 1), check)
+        return _lookup(get_bucket, op.key, make(level + 1), check, budget)
 
     def tail(level: int, first_test: Callable[[Row], bool] | None = None) -> Callable[[Iterable[Row]], Iterable[Row]]:
         """Rows matched by the last atom -> head facts: its checks, then each
@@ -432,6 +482,9 @@ def _batched_join(
                 extend(apply(chain.from_iterable([map(r.__add__, get(key(r), _NO_ROWS)) for r in batch])))
             if len(acc) > budget.cap:
                 budget.over(acc)
+            budget.work += len(batch)
+            if budget.work > budget.next_look:
+                budget.look()
     return run
 
 
@@ -470,7 +523,8 @@ def _assign(
 
 
 def _scan(
-    rows: list[Row], nxt: Callable[[Row], None], check: Callable[[Row], bool] | None, first: bool
+    rows: list[Row], nxt: Callable[[Row], None], check: Callable[[Row], bool] | None, first: bool,
+    budget: _Budget,
 ) -> Callable[[Row], None]:
     if first:  # the row so far is (): the matched tuple is the row
         if check is None:
@@ -483,21 +537,28 @@ def _scan(
             for t in filter(check, rows):
                 nxt(t)
         return run0_checked
+    # Deeper levels count the rows they match as work (see _Budget.look).
     if check is None:
         def run(row: Row) -> None:
             for t in rows:
                 nxt(row + t)
+            budget.work += len(rows)
+            if budget.work > budget.next_look:
+                budget.look()
         return run
 
     def run_checked(row: Row) -> None:
         for r in filter(check, map(row.__add__, rows)):
             nxt(r)
+        budget.work += len(rows)
+        if budget.work > budget.next_look:
+            budget.look()
     return run_checked
 
 
 def _lookup(
     get: Callable[[Key], list[Row] | None], key: Callable[[Row], Key], nxt: Callable[[Row], None],
-    check: Callable[[Row], bool] | None,
+    check: Callable[[Row], bool] | None, budget: _Budget,
 ) -> Callable[[Row], None]:
     if check is None:
         def run(row: Row) -> None:
@@ -505,6 +566,9 @@ def _lookup(
             if bucket is not None:
                 for t in bucket:
                     nxt(row + t)
+                budget.work += len(bucket)
+                if budget.work > budget.next_look:
+                    budget.look()
         return run
 
     def run_checked(row: Row) -> None:
@@ -512,6 +576,9 @@ def _lookup(
         if bucket is not None:
             for r in filter(check, map(row.__add__, bucket)):
                 nxt(r)
+            budget.work += len(bucket)
+            if budget.work > budget.next_look:
+                budget.look()
     return run_checked
 
 
@@ -669,6 +736,9 @@ def _bulk_scan(
         extend(apply(rows if first else map(row.__add__, rows)))
         if len(acc) > budget.cap:
             budget.over(acc)
+        budget.work += len(rows)
+        if budget.work > budget.next_look:
+            budget.look()
     return run
 
 
@@ -684,6 +754,9 @@ def _bulk_lookup(
             extend(apply(map(row.__add__, bucket)))
             if len(acc) > budget.cap:
                 budget.over(acc)
+            budget.work += len(bucket)
+            if budget.work > budget.next_look:
+                budget.look()
     return run
 
 
@@ -706,6 +779,7 @@ def compile_program(clauses: Iterable[Clause]) -> CompiledProgram:
     rules = [c for c in clauses if not c.is_fact]
     errors: list[SemioticsError] = []
     for clause in rules:
+        check_body_size(clause)
         check_safety(clause, errors)
     if errors:
         from semiotics.model.loader import raise_collected
