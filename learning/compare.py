@@ -5,7 +5,8 @@ and ``config.json``), or of every replicate under it (``DIR/rep_K/NAME/``,
 see :mod:`semiotics.learning.replicate`), pooled run by run. Each run is
 known by its key: the experiment's master seed, the seed stream of its arm
 (0 the source, 1 the target and the baseline, 2 + j the j-th ``compare``
-arm) and its index in that stream. Two runs with one key saw the same world
+arm; :data:`TEAM_STREAM` every member of a team experiment, whose run ``i``
+is the ``i``-th child of the master seed) and its index in that stream. Two runs with one key saw the same world
 draws and started from the same initial table, so two sets that share keys
 are compared pair by pair (on the shared keys only); sets that share none are
 compared as independent samples. The result says which.
@@ -43,7 +44,7 @@ from semiotics.learning.metrics import (
 from semiotics.positions import Position
 
 __all__ = ["RunSet", "Comparison", "METRICS", "load_runs", "compare_runs", "pair_keys", "LOWER_IS_BETTER",
-           "pairing_record", "parse_operand"]
+           "pairing_record", "team_pairing_record", "parse_operand", "TEAM_STREAM"]
 
 #: Metric names as the command line gives them, and the per-run metric of each.
 METRICS = {"jumpstart": "jumpstart", "asymptote": "asymptote", "area": "total", "threshold": "time_to_threshold"}
@@ -54,6 +55,11 @@ LOWER_IS_BETTER = ("threshold",)
 _REPLICATE = re.compile(r"rep_(\d{1,6})")
 
 Key = tuple[int, int, int]  # (master seed, seed stream, run index)
+
+#: The seed stream of a team experiment's members: run ``i`` of a team of master seed ``S`` is the ``i``-th
+#: child of ``SeedSequence(S)`` (not a phase of it, as a transfer experiment's arms are), so two team
+#: experiments of one seed pair run by run (the same worlds until their members' actions differ).
+TEAM_STREAM = -1
 
 
 @dataclass(frozen=True)
@@ -98,8 +104,10 @@ class Comparison:
                 else {"metric": self.equivalence_metric, **self.equivalence.as_dict()}}
 
 
-def _stream(arm: str, experiment: dict[str, Any]) -> int | None:
+def _stream(arm: str, experiment: dict[str, Any], kind: str = "transfer") -> int | None:
     """The seed stream of an arm (see :mod:`semiotics.learning.experiments.plan`), None if unknown."""
+    if kind == "team":
+        return TEAM_STREAM
     if arm == "source":
         return 0
     if arm in ("target", "baseline"):
@@ -147,7 +155,7 @@ def _one_folder(directory: Path, arm: str) -> RunSet:
     if np.isnan(data).any():
         raise DataError(f"arm '{arm}' has runs of different lengths", Position(str(directory / "curves.csv"), 0, 0))
     config = _read_config(directory / "config.json")
-    stream = _stream(arm, config["experiment"])
+    stream = _stream(arm, config["experiment"], str(config.get("kind", "transfer")))
     seed = int(config["seeds"]["seed"])
     keys = None if stream is None else tuple((seed, stream, int(i)) for i in np.flatnonzero(kept))
     world = json.dumps(config.get("world"), sort_keys=True)
@@ -315,3 +323,23 @@ def pairing_record(seed: int, arms: tuple[str, ...], compare_arms: tuple[str, ..
         groups.setdefault(streams[arm], []).append(arm)
     record["paired"] = [group for group in groups.values() if len(group) > 1]
     return record
+
+
+def team_pairing_record(seed: int, arms: tuple[str, ...], runs: int) -> dict[str, Any]:
+    """Which runs a team experiment's members share, for its ``metrics.json``: every member, one stream.
+
+    Two team experiments with one master seed (``share every 1000`` and
+    ``share every 10000``, say) share these keys too, so ``semiotics compare``
+    pairs their members run by run.
+
+    Examples
+    --------
+    >>> record = team_pairing_record(13, ("typea_0", "typeb_0"), 30)
+    >>> record["arms"]["typeb_0"], record["paired"]
+    ({'seed': 13, 'stream': -1, 'runs': [0, 29]}, [['typea_0', 'typeb_0']])
+    """
+    return {"key": "a run is (master seed, seed stream, run index); every member of a team experiment is in "
+                   f"stream {TEAM_STREAM} (run i: the i-th child of the master seed), so team experiments of one "
+                   "master seed pair run by run",
+            "arms": {arm: {"seed": seed, "stream": TEAM_STREAM, "runs": [0, runs - 1]} for arm in arms},
+            "paired": [list(arms)] if len(arms) > 1 else []}

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from semiotics.files import atomic_write_bytes, atomic_write_text, output_directory
-from semiotics.learning.compare import pairing_record
+from semiotics.learning.compare import pairing_record, team_pairing_record
 from semiotics.learning.experiments.plan import TeamPlan, team_metrics, team_title
 from semiotics.learning.experiments.provenance import plain
 from semiotics.learning.metrics import arm_metrics, compare_arms
@@ -58,8 +58,8 @@ def finish(spec: Any, arms: tuple[str, ...], plan: Any, done: dict[int, dict[str
     """The result of an experiment whose runs are all ``done`` (its outputs written in ``directory``, if any)."""
     if isinstance(plan, TeamPlan):
         curves = plan.curves(done)
-        result = ExperimentResult(spec, arms, curves, team_metrics(arms, curves), config,
-                                  plan.tables(done) if save_tables else {})
+        metrics = {**team_metrics(arms, curves), "pairing": team_pairing_record(spec.seed, arms, spec.runs)}
+        result = ExperimentResult(spec, arms, curves, metrics, config, plan.tables(done) if save_tables else {})
         if directory is not None:
             write_outputs(result, directory, plan)
         return result

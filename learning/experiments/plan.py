@@ -285,7 +285,8 @@ class TransferPlan:
             if spec.transfer == "rules":
                 start_i, kept, dropped = rules_transfer(q_i, c_i, self.mapping, spec.rules, init[i].reshape(shape),
                                                         source_mask=self.source_obs.allowed,
-                                                        target_mask=self.target_obs.allowed)
+                                                        target_mask=self.target_obs.allowed,
+                                                        margin=spec.rule_margin, min_support=spec.rule_support)
                 starts.append(start_i)
                 out[i]["rules_kept_dropped"] = np.array([kept, dropped], dtype=np.int64)
                 continue

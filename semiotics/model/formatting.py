@@ -66,12 +66,23 @@ def _learner(learner: LearnerSpec) -> list[str]:
     ]
 
 
+def _transfer_line(exp: ExperimentSpec) -> str:
+    if exp.transfer != "rules":
+        return f"transfer {exp.transfer}"
+    line = f"transfer rules {exp.rules}"
+    if exp.rule_margin != 1.0:
+        line += f" margin {exp.rule_margin!r}"
+    if exp.rule_support is not None:
+        line += f" support {exp.rule_support}"
+    return line
+
+
 def _experiment(exp: ExperimentSpec) -> list[str]:
     lines = [f"world {exp.world}", f"source {exp.source}", f"target {exp.target}"]
     lines += [f"compare {arm}" for arm in exp.compare]
     sources = f"aggregate {exp.aggregate}" if exp.sources == "aggregate" else exp.sources
     lines += [
-        f"transfer rules {exp.rules}" if exp.transfer == "rules" else f"transfer {exp.transfer}",
+        _transfer_line(exp),
         f"steps {exp.steps}",
         f"runs {exp.runs}",
         f"episode {exp.episode}",

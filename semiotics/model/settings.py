@@ -296,16 +296,42 @@ def _sources(setting: Setting) -> dict[str, Any]:
 
 
 def _transfer(setting: Setting) -> dict[str, Any]:
-    """``transfer average``, ``transfer weighted`` or ``transfer rules [N]``."""
-    if setting.values and _word(setting, 0, "average, weighted or rules [N]") == "rules":
-        if len(setting.values) == 1:
-            return {"transfer": "rules"}
-        _arity(setting, 2, "rules [N]")
+    """``transfer average``, ``transfer weighted`` or ``transfer rules [N] [margin M] [support K]``."""
+    usage = "rules [N] [margin M] [support K]"
+    if not (setting.values and _word(setting, 0, "average, weighted or rules [N]") == "rules"):
+        return {"transfer": _choice(setting, ("average", "weighted", "rules"))}
+    out: dict[str, Any] = {"transfer": "rules"}
+    i = 1
+    value = setting.values[1] if len(setting.values) > 1 else None
+    if isinstance(value, Const) and isinstance(value.value, (int, float)):
         n = _integer(setting, 1)
         if n < 0:
             raise ConfigurationError(f"'rules' needs N >= 0, not {n}", _pos(setting.values[1]))
-        return {"transfer": "rules", "rules": n}
-    return {"transfer": _choice(setting, ("average", "weighted", "rules"))}
+        out["rules"] = n
+        i = 2
+    while i < len(setting.values):
+        word = _word(setting, i, usage)
+        if word in ("margin", "support") and f"rule_{word}" in out:
+            raise ConfigurationError(f"'transfer' is written {usage}: '{word}' is given twice", _pos(setting.values[i]))
+        if word not in ("margin", "support"):
+            raise ConfigurationError(f"'transfer' is written {usage}, not with '{word}'", _pos(setting.values[i]),
+                                     did_you_mean(word, ["margin", "support"]))
+        if i + 1 >= len(setting.values):
+            raise ConfigurationError(f"'{word}' needs a value: {usage}", _pos(setting.values[i]))
+        at = _pos(setting.values[i + 1])
+        if word == "margin":  # the preferred action's lead over the row's largest permitted value
+            m = _number(setting, i + 1, "a number")
+            if not 0 < m <= FLOAT_LIMIT:
+                raise ConfigurationError(f"'margin' must be > 0 and at most {FLOAT_LIMIT:g}, not {m:g}", at)
+            out["rule_margin"] = m
+        else:  # the fewest source visits a rule must cover
+            k = _integer(setting, i + 1)
+            if k < 1:
+                raise ConfigurationError(f"'support' needs K >= 1 (visits), not {k}", at)
+            check_limit("support", k, "max_steps", at)
+            out["rule_support"] = k
+        i += 2
+    return out
 
 
 EXPERIMENT_SETTINGS: dict[str, Callable[[Setting], dict[str, Any]]] = {

@@ -183,7 +183,11 @@ class ExperimentSpec:
     correspond to the target's. ``smooth`` is the moving-average window (in
     episodes) of the plotted curves; it changes no result.
     ``source_steps`` gives the source its own
-    learning budget (default: ``steps``).
+    learning budget (default: ``steps``). With ``transfer rules``, ``rules`` is
+    the most rules induced, ``rule_margin`` the lead a rule's action gets over
+    the row's largest permitted value (``margin M``) and ``rule_support`` the
+    fewest source visits a rule must cover (``support K``; None: 1% of the
+    visits, at least 1).
     """
 
     name: str
@@ -205,6 +209,8 @@ class ExperimentSpec:
     counting: str = "visited"
     meaning: str = "on"
     rules: int = 20
+    rule_margin: float = 1.0
+    rule_support: int | None = None
     smooth: int = 1
     source_steps: int | None = None
     position: Position | None = field(default=None, compare=False, repr=False)
