@@ -18,3 +18,8 @@ semiotics sweep examples/questions.sign --experiment horizon \
     --out "$OUT/horizon" -q
 semiotics sweep examples/questions.sign --experiment init_uniform \
     --grid learner.greedy.gamma=0.5,0.9,0.99 --out "$OUT/gamma" -q
+semiotics team examples/questions_teams.sign --out "$OUT/teams" --jobs 2 -q
+semiotics run examples/questions.sign --experiment rules_default --experiment rules_m01 --experiment rules_m10 \
+    --experiment rules_s100 --experiment rules_s10000 --out "$OUT/rules" --jobs 2 -q
+semiotics run examples/paper.sign --experiment fig4_shared --experiment fig5_aggregate \
+    --replicate "$REPS" --out "$OUT/replicated" --jobs 2 -q

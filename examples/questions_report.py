@@ -16,7 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from semiotics.learning.compare import compare_runs, load_runs
+from scipy import stats
+
+from semiotics.learning.compare import RunSet, compare_runs, load_runs, pair_keys
 
 OUT = Path(sys.argv[1] if len(sys.argv) > 1 else "results/stats")
 DOCS = Path(sys.argv[2] if len(sys.argv) > 2 else "docs/results")
@@ -32,12 +34,13 @@ def plain(d: dict | object, digits: int = 2) -> str:
     return f"{get('mean'):.{digits}f} [{get('ci_low'):.{digits}f}, {get('ci_high'):.{digits}f}]"
 
 
-def replicated() -> None:
+def replicated(names: tuple[str, ...] = ("fig4", "fig5", "fig6")) -> None:
+    FOREST.clear()
     print("## Replicated headline (paired t intervals; ratio: delta-method t; P: two-sample bootstrap)\n")
     print("| experiment | replicate (master seed) | runs | jumpstart gain | area gain | asymptote gain | "
           "transfer ratio | P(target > baseline) |")
     print("|---|---|---|---|---|---|---|---|")
-    for name in ("fig4", "fig5", "fig6"):
+    for name in names:
         folder = OUT / "replicated" / name
         if not (folder / "metrics.json").is_file():
             continue
@@ -62,12 +65,14 @@ def replicated() -> None:
 FOREST: list = []
 
 
-def replicate_figure() -> None:
+def replicate_figure(png: str = "paper_replicates.png") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if not FOREST:  # (no replicated runs in OUT)
+        return
     fig, axes = plt.subplots(1, len(FOREST), figsize=(4.5 * max(len(FOREST), 1), 3.2), squeeze=False)
     for ax, (name, reps, pooled) in zip(axes[0], FOREST, strict=True):
         rows = [*reps, pooled]
@@ -81,7 +86,7 @@ def replicate_figure() -> None:
         ax.set_title(name, fontsize=10)
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(DOCS / "paper_replicates.png", dpi=90)
+    fig.savefig(DOCS / png, dpi=90)
     plt.close(fig)
 
 
@@ -142,6 +147,8 @@ def questions() -> None:
     import matplotlib.pyplot as plt
 
     base = OUT / "questions"
+    if not base.is_dir():
+        return
     print("## Transfer gain per experiment (target - baseline, paired by seed; 95% paired t; P: two-sample "
           "bootstrap)\n")
     print("| experiment | runs | jumpstart T | jumpstart B | jumpstart gain | area gain | asymptote gain | "
@@ -242,15 +249,176 @@ def sweep_table(name: str, key: str) -> None:
     fig.savefig(DOCS / f"questions_{name}.png", dpi=90)
     plt.close(fig)
 
+#: The equivalence bound of "sharing every 10,000 steps does as well as every 1,000" (food over a run's 100
+#: episodes), fixed before the runs: 2,000 food is 20 food per episode, about 6% of a shared typeB's total.
+TEAM_BOUND = 2000.0
+SIZES = {2: "typeA + typeB", 3: "typeA + 2 typeB", 4: "2 typeA + 2 typeB"}
+
+
+def _team_mean(folder: Path) -> RunSet:
+    """Food per agent per episode of a team (its members' curves averaged), keyed as its members are."""
+    config = json.loads((folder / "config.json").read_text())
+    sets = [load_runs(folder, arm) for arm in config["arms"]]
+    return RunSet(f"{folder}:team", np.mean([s.curves for s in sets], axis=0), sets[0].keys, sets[0].world)
+
+
+def teams() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from semiotics.learning.multiplicity import holm, paired_p
+
+    base = OUT / "teams"
+    if not (base / "team2").is_dir():
+        return
+    print("## Teams of 2, 3 and 4 (typeb_0 and food per agent; means with 95% t intervals over runs)\n")
+    print("| team | sharing | runs | typeb_0 jumpstart | typeb_0 asymptote | typeb_0 area | area per agent |")
+    print("|---|---|---|---|---|---|---|")
+    arms = {"": "none", "_s1000": "every 1,000", "_s10000": "every 10,000"}
+    for n in SIZES:
+        for suffix, sharing in arms.items():
+            b, t = load_runs(base / f"team{n}{suffix}", "typeb_0"), _team_mean(base / f"team{n}{suffix}")
+            tail = max(1, int(round(b.curves.shape[1] * 0.1)))
+            cells = [b.curves[:, 0], b.curves[:, -tail:].mean(axis=1), b.curves.sum(axis=1), t.curves.sum(axis=1)]
+            shown = []
+            for k, v in enumerate(cells):
+                half = stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / np.sqrt(len(v))
+                digits = 1 if k < 2 else 0
+                shown.append(f"{v.mean():.{digits}f} [{v.mean() - half:.{digits}f}, {v.mean() + half:.{digits}f}]")
+            print(f"| {n} ({SIZES[n]}) | {sharing} | {b.runs} | " + " | ".join(shown) + " |")
+    print()
+    print(f"## Teams: paired differences of area (food over 100 episodes; paired by seed, 95% paired t; "
+          f"Holm's p across the {3 * len(SIZES) * 2} tests; TOST at +/-{TEAM_BOUND:,.0f} with its 90% paired t "
+          "interval)\n")
+    print("| team | who | A | B | pairs | A - B (95% paired t) | p | Holm p | TOST 90% interval | equivalent |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    rows, ps = [], []
+    for n in SIZES:
+        for who in ("typeb_0", "per agent"):
+            for a, b in (("_s1000", ""), ("_s10000", ""), ("_s1000", "_s10000")):
+                if who == "typeb_0":
+                    ra, rb = load_runs(base / f"team{n}{a}", "typeb_0"), load_runs(base / f"team{n}{b}", "typeb_0")
+                else:
+                    ra, rb = _team_mean(base / f"team{n}{a}"), _team_mean(base / f"team{n}{b}")
+                equivalence = TEAM_BOUND if a == "_s1000" and b == "_s10000" else None
+                c = compare_runs(ra, rb, equivalence_bound=equivalence)
+                assert c.paired
+                pa, pb = pair_keys(ra.keys, rb.keys)  # type: ignore[misc]
+                ps.append(paired_p(ra.curves[pa].sum(axis=1) - rb.curves[pb].sum(axis=1)))
+                rows.append((n, who, arms[a], arms[b], c))
+    for (n, who, a, b, c), p, ph in zip(rows, ps, holm(ps), strict=True):
+        e = c.equivalence
+        tost = "" if e is None else f"[{e.low:+,.0f}, {e.high:+,.0f}] | {'yes' if e.equivalent else 'no'} (p = {e.p_value:.2f})"
+        print(f"| {n} | {who} | {a} | {b} | {c.n_a} | {fmt(c.differences['area'], 0)} | {p:.2g} | {ph:.2g} | "
+              + (tost or " | ") + " |")
+    print()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4))
+    for k, (suffix, sharing) in enumerate(arms.items()):
+        means, halves = [], []
+        for n in SIZES:
+            v = load_runs(base / f"team{n}{suffix}", "typeb_0").curves.sum(axis=1)
+            means.append(v.mean())
+            halves.append(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / np.sqrt(len(v)))
+        left.errorbar(np.array(list(SIZES)) + 0.08 * (k - 1), means, yerr=halves, fmt="-o", capsize=3,
+                      label=f"sharing {sharing}")
+    left.set_xticks(list(SIZES), [f"{n}: {SIZES[n]}" for n in SIZES], fontsize=8)
+    left.set_ylabel("typeb_0: food over 100 episodes (95% t)")
+    left.legend(fontsize=8)
+    left.grid(alpha=0.3)
+    chosen = [(n, who, c) for n, who, a, b, c in rows if c.equivalence is not None]
+    y = np.arange(len(chosen))[::-1]
+    for yy, (n, who, c) in zip(y, chosen, strict=True):
+        e = c.equivalence
+        right.plot([e.low, e.high], [yy, yy], color="C0", linewidth=3)
+        right.plot([c.differences["area"].mean], [yy], "o", color="C0")
+    right.axvspan(-TEAM_BOUND, TEAM_BOUND, color="green", alpha=0.12, label=f"bound +/-{TEAM_BOUND:,.0f}")
+    right.axvline(0, color="black", linewidth=0.8)
+    right.set_yticks(y, [f"team of {n}, {who}" for n, who, _ in chosen], fontsize=8)
+    right.set_xlabel("every 1,000 - every 10,000: area (90% paired t, the TOST interval)")
+    right.legend(fontsize=8)
+    right.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(DOCS / "questions_teams.png", dpi=90)
+    plt.close(fig)
+
+
+RULES = {"rules_m01": "margin 0.1", "rules_m10": "margin 10", "rules_s100": "support 100",
+         "rules_s10000": "support 10,000"}
+
+
+def rules() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from semiotics.learning.multiplicity import cell_tests
+
+    base = OUT / "rules"
+    if not (base / "rules_default").is_dir():
+        return
+    print("## Rule transfer: target - baseline per setting (paired by seed; 95% paired t; rules kept: mean "
+          "over runs)\n")
+    print("| experiment | setting | runs | rules kept | jumpstart gain | area gain | asymptote gain |")
+    print("|---|---|---|---|---|---|---|")
+    names = ["rules_default", *RULES]
+    for name in names:
+        if not (base / name).is_dir():
+            continue
+        c = compare_runs(load_runs(base / name), load_runs(base / name, "baseline"))
+        kept = json.loads((base / name / "metrics.json").read_text())["rules"]["mean_kept"]
+        print(f"| {name} | {RULES.get(name, 'margin 1, support 1% (1,000)')} | {c.n_a} | {kept:.1f} | "
+              f"{fmt(c.differences['jumpstart'])} | {fmt(c.differences['area'], 0)} | "
+              f"{fmt(c.differences['asymptote'])} |")
+    print()
+    print("## Rule settings against the default (target - target, paired by seed; 95% paired t, unadjusted "
+          "and Bonferroni over the 4 settings; Holm's p)\n")
+    print("| setting | pairs | jumpstart A - B | area A - B (unadj.) | area (Bonferroni) | p | Holm p | flag Holm |")
+    print("|---|---|---|---|---|---|---|---|")
+    default = load_runs(base / "rules_default")
+    present = [n for n in RULES if (base / n).is_dir()]
+    comps = [compare_runs(load_runs(base / n), default) for n in present]
+    diffs = []
+    for name in present:
+        a = load_runs(base / name)
+        pa, pb = pair_keys(a.keys, default.keys)  # type: ignore[misc]
+        diffs.append(a.curves[pa].sum(axis=1) - default.curves[pb].sum(axis=1))
+    tests = cell_tests(diffs)
+    for name, c, t in zip(present, comps, tests, strict=True):
+        print(f"| {RULES[name]} | {c.n_a} | {fmt(c.differences['jumpstart'])} | {fmt(c.differences['area'], 0)} | "
+              f"[{t['low_bonferroni']:+.0f}, {t['high_bonferroni']:+.0f}] | {t['p']:.2g} | {t['p_holm']:.2g} | "
+              f"{t['flag_holm']} |")
+    print()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, metric, label in ((left, "jumpstart", "jumpstart (food, 1st episode)"),
+                              (right, "area", "area (food over 100 episodes)")):
+        y = np.arange(len(present))[::-1]
+        d = [c.differences[metric] for c in comps]
+        m = np.array([x.mean for x in d])
+        ax.errorbar(m, y, xerr=[m - [x.ci_low for x in d], [x.ci_high for x in d] - m], fmt="o", capsize=3)
+        ax.axvline(0, color="black", linewidth=0.8)
+        ax.set_yticks(y, [RULES[n] for n in present], fontsize=8)
+        ax.set_xlabel(f"setting - default: {label}\n(paired by seed, 95% paired t)", fontsize=9)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(DOCS / "questions_rules.png", dpi=90)
+    plt.close(fig)
+
 
 def main() -> None:
     DOCS.mkdir(parents=True, exist_ok=True)
     replicated()
     replicate_figure()
     good_source()
+    replicated(("fig4_shared", "fig5_aggregate"))
+    replicate_figure("paper_replicates_sources.png")
     questions()
     sweep_table("horizon", "experiment.horizon.steps")
     sweep_table("gamma", "learner.greedy.gamma")
+    teams()
+    rules()
 
 
 if __name__ == "__main__":
