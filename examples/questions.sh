@@ -18,8 +18,16 @@ semiotics sweep examples/questions.sign --experiment horizon \
     --out "$OUT/horizon" -q
 semiotics sweep examples/questions.sign --experiment init_uniform \
     --grid learner.greedy.gamma=0.5,0.9,0.99 --out "$OUT/gamma" -q
-semiotics team examples/questions_teams.sign --out "$OUT/teams" --jobs 2 -q
+# Teams under 3 master seeds (65 and the two that --replicate 3 draws from it), into the replicate layout
+# OUT/teams_rep/NAME/rep_K/NAME/ that semiotics compare pools (--replicate pools transfer experiments only).
+K=0
+for SEED in 65 4334620601588921213 3263811424109866550; do
+    for E in team2 team2_s1000 team2_s10000 team3 team3_s1000 team3_s10000 team4 team4_s1000 team4_s10000; do
+        semiotics team examples/questions_teams.sign --experiment "$E" --seed "$SEED" --out "$OUT/teams_rep/$E/rep_$K" --jobs 2 -q
+    done
+    K=$((K + 1))
+done
 semiotics run examples/questions.sign --experiment rules_default --experiment rules_m01 --experiment rules_m10 \
-    --experiment rules_s100 --experiment rules_s10000 --out "$OUT/rules" --jobs 2 -q
+    --experiment rules_s100 --experiment rules_s10000 --replicate "$REPS" --out "$OUT/rules_rep" --jobs 2 -q
 semiotics run examples/paper.sign --experiment fig4_shared --experiment fig5_aggregate \
     --replicate "$REPS" --out "$OUT/replicated" --jobs 2 -q

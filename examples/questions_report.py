@@ -11,16 +11,18 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
-
 from scipy import stats
 
 from semiotics.learning.compare import RunSet, compare_runs, load_runs, pair_keys
 
 OUT = Path(sys.argv[1] if len(sys.argv) > 1 else "results/stats")
+#: Bootstrap resamples of the team and rule comparisons (the environment variable RESAMPLES; 2000 by default).
+RESAMPLES = int(os.environ.get("RESAMPLES", "2000"))
 DOCS = Path(sys.argv[2] if len(sys.argv) > 2 else "docs/results")
 
 
@@ -257,12 +259,12 @@ SIZES = {2: "typeA + typeB", 3: "typeA + 2 typeB", 4: "2 typeA + 2 typeB"}
 
 def _team_mean(folder: Path) -> RunSet:
     """Food per agent per episode of a team (its members' curves averaged), keyed as its members are."""
-    config = json.loads((folder / "config.json").read_text())
+    config = json.loads(next(iter(sorted(folder.glob("rep_*/*/config.json"))), folder / "config.json").read_text())
     sets = [load_runs(folder, arm) for arm in config["arms"]]
     return RunSet(f"{folder}:team", np.mean([s.curves for s in sets], axis=0), sets[0].keys, sets[0].world)
 
 
-def teams() -> None:
+def teams(where: str = "teams", png: str = "questions_teams.png") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -270,9 +272,23 @@ def teams() -> None:
 
     from semiotics.learning.multiplicity import holm, paired_p
 
-    base = OUT / "teams"
+    base = OUT / where
     if not (base / "team2").is_dir():
         return
+    replicates = sorted((base / "team2").glob("rep_*"))
+    print(f"## {where}: {len(replicates) or 1} master seed(s)\n")
+    for k, rep in enumerate(replicates):  # each replicate's every 1,000 - every 10,000, beside the pooled
+        cells = []
+        for n in SIZES:
+            a = load_runs(base / f"team{n}_s1000" / rep.name / f"team{n}_s1000", "typeb_0")
+            b = load_runs(base / f"team{n}_s10000" / rep.name / f"team{n}_s10000", "typeb_0")
+            ta = _team_mean(base / f"team{n}_s1000" / rep.name / f"team{n}_s1000")
+            tb = _team_mean(base / f"team{n}_s10000" / rep.name / f"team{n}_s10000")
+            cells.append(f"{n}: typeb_0 {fmt(compare_runs(a, b, resamples=RESAMPLES).differences['area'], 0)}, "
+                         f"per agent {fmt(compare_runs(ta, tb, resamples=RESAMPLES).differences['area'], 0)}")
+        print(f"- replicate {k} (seed {a.keys[0][0] if a.keys else '?'}), every 1,000 - every 10,000, area, "
+              "95% paired t: " + "; ".join(cells))
+    print()
     print("## Teams of 2, 3 and 4 (typeb_0 and food per agent; means with 95% t intervals over runs)\n")
     print("| team | sharing | runs | typeb_0 jumpstart | typeb_0 asymptote | typeb_0 area | area per agent |")
     print("|---|---|---|---|---|---|---|")
@@ -303,7 +319,7 @@ def teams() -> None:
                 else:
                     ra, rb = _team_mean(base / f"team{n}{a}"), _team_mean(base / f"team{n}{b}")
                 equivalence = TEAM_BOUND if a == "_s1000" and b == "_s10000" else None
-                c = compare_runs(ra, rb, equivalence_bound=equivalence)
+                c = compare_runs(ra, rb, equivalence_bound=equivalence, resamples=RESAMPLES)
                 assert c.paired
                 pa, pb = pair_keys(ra.keys, rb.keys)  # type: ignore[misc]
                 ps.append(paired_p(ra.curves[pa].sum(axis=1) - rb.curves[pb].sum(axis=1)))
@@ -329,7 +345,7 @@ def teams() -> None:
     left.grid(alpha=0.3)
     chosen = [(n, who, c) for n, who, a, b, c in rows if c.equivalence is not None]
     y = np.arange(len(chosen))[::-1]
-    for yy, (n, who, c) in zip(y, chosen, strict=True):
+    for yy, (_n, _who, c) in zip(y, chosen, strict=True):
         e = c.equivalence
         right.plot([e.low, e.high], [yy, yy], color="C0", linewidth=3)
         right.plot([c.differences["area"].mean], [yy], "o", color="C0")
@@ -340,7 +356,7 @@ def teams() -> None:
     right.legend(fontsize=8)
     right.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(DOCS / "questions_teams.png", dpi=90)
+    fig.savefig(DOCS / png, dpi=90)
     plt.close(fig)
 
 
@@ -348,7 +364,14 @@ RULES = {"rules_m01": "margin 0.1", "rules_m10": "margin 10", "rules_s100": "sup
          "rules_s10000": "support 10,000"}
 
 
-def rules() -> None:
+def _kept(folder: Path) -> float:
+    """The mean number of rules kept per run (over the replicates, when there are)."""
+    files = sorted(folder.glob("rep_*/*/metrics.json")) or [folder / "metrics.json"]
+    kept = [k for f in files for k in json.loads(f.read_text())["rules"]["kept"]]
+    return float(np.mean(kept))
+
+
+def rules(where: str = "rules", png: str = "questions_rules.png") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -356,8 +379,8 @@ def rules() -> None:
 
     from semiotics.learning.multiplicity import cell_tests
 
-    base = OUT / "rules"
-    if not (base / "rules_default").is_dir():
+    base = OUT / where
+    if not (base / "rules_default" / "curves.csv").is_file():  # (the pooled curves, for replicates)
         return
     print("## Rule transfer: target - baseline per setting (paired by seed; 95% paired t; rules kept: mean "
           "over runs)\n")
@@ -367,8 +390,8 @@ def rules() -> None:
     for name in names:
         if not (base / name).is_dir():
             continue
-        c = compare_runs(load_runs(base / name), load_runs(base / name, "baseline"))
-        kept = json.loads((base / name / "metrics.json").read_text())["rules"]["mean_kept"]
+        c = compare_runs(load_runs(base / name), load_runs(base / name, "baseline"), resamples=RESAMPLES)
+        kept = _kept(base / name)
         print(f"| {name} | {RULES.get(name, 'margin 1, support 1% (1,000)')} | {c.n_a} | {kept:.1f} | "
               f"{fmt(c.differences['jumpstart'])} | {fmt(c.differences['area'], 0)} | "
               f"{fmt(c.differences['asymptote'])} |")
@@ -379,7 +402,7 @@ def rules() -> None:
     print("|---|---|---|---|---|---|---|---|")
     default = load_runs(base / "rules_default")
     present = [n for n in RULES if (base / n).is_dir()]
-    comps = [compare_runs(load_runs(base / n), default) for n in present]
+    comps = [compare_runs(load_runs(base / n), default, resamples=RESAMPLES) for n in present]
     diffs = []
     for name in present:
         a = load_runs(base / name)
@@ -403,7 +426,7 @@ def rules() -> None:
         ax.set_xlabel(f"setting - default: {label}\n(paired by seed, 95% paired t)", fontsize=9)
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(DOCS / "questions_rules.png", dpi=90)
+    fig.savefig(DOCS / png, dpi=90)
     plt.close(fig)
 
 
@@ -418,7 +441,9 @@ def main() -> None:
     sweep_table("horizon", "experiment.horizon.steps")
     sweep_table("gamma", "learner.greedy.gamma")
     teams()
+    teams("teams_rep", "questions_teams_replicated.png")
     rules()
+    rules("rules_rep", "questions_rules_replicated.png")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 """Team experiments pair by seed, and rule transfer's margin and minimum support as settings."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -100,3 +101,42 @@ def test_the_margin_and_support_reach_the_rule_transfer(monkeypatch):
     # and the support changes which rules are kept: a support above every visit keeps none
     result = run_experiment(_rules_model("rules 4 support 1000000"), "rules_m01", runs=2, steps=2000, episode=500)
     assert result.metrics["rules"]["kept"] == [0, 0]
+
+
+def test_the_explanations_script_prints_its_counts(capsys, monkeypatch):
+    import runpy
+    import sys
+
+    monkeypatch.setattr(sys, "argv", ["questions_explanations.py", "--runs", "2", "--steps", "4000"])
+    runpy.run_path(str(ROOT / "examples" / "questions_explanations.py"), run_name="__main__")
+    text = capsys.readouterr().out
+    assert "2 runs x 4,000 steps" in text and "of the table's 81" in text
+    assert "every run's visit counts sum to [4000]" in text
+    for arm in ("source", "target", "baseline"):
+        line = next(x for x in text.splitlines() if x.strip().startswith(f"{arm} ") and "into walls" in x)
+        into, eps, greedy = (float(v) for v in re.findall(r"(?:walls|epsilon|greedy) (-?[\d.]+)%", line))
+        assert 0 <= eps <= into and greedy == pytest.approx(into - eps, abs=0.11)
+
+
+def test_the_report_script_writes_the_team_and_rule_sections(tmp_path, capsys, monkeypatch):
+    import runpy
+    import sys
+
+    out, docs = tmp_path / "out", tmp_path / "docs"
+    argv = ["team", str(TEAMS), "--runs", "3", "--steps", "2000", "--out", str(out / "teams"), "-q"]
+    for n in (2, 3, 4):
+        argv += ["-e", f"team{n}", "-e", f"team{n}_s1000", "-e", f"team{n}_s10000"]
+    assert main(argv) == 0
+    argv = ["run", str(QUESTIONS), "--runs", "3", "--steps", "2000", "--episode", "500", "--out", str(out / "rules"),
+            "-q"]
+    for name in ("rules_default", "rules_m01", "rules_s100"):
+        argv += ["--experiment", name]
+    assert main(argv) == 0
+    monkeypatch.setattr(sys, "argv", ["questions_report.py", str(out), str(docs)])
+    monkeypatch.setenv("RESAMPLES", "200")
+    runpy.run_path(str(ROOT / "examples" / "questions_report.py"), run_name="__main__")
+    text = capsys.readouterr().out
+    assert "TOST at +/-2,000" in text and "Holm's p across the 18 tests" in text
+    assert "| rules_m01 | margin 0.1 | 3 |" in text and "Bonferroni" in text
+    assert (docs / "questions_teams.png").read_bytes().startswith(b"\x89PNG")
+    assert (docs / "questions_rules.png").read_bytes().startswith(b"\x89PNG")
