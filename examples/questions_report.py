@@ -398,21 +398,31 @@ def rules(where: str = "rules", png: str = "questions_rules.png") -> None:
     print()
     print("## Rule settings against the default (target - target, paired by seed; 95% paired t, unadjusted "
           "and Bonferroni over the 4 settings; Holm's p)\n")
-    print("| setting | pairs | jumpstart A - B | area A - B (unadj.) | area (Bonferroni) | p | Holm p | flag Holm |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| setting | pairs | jumpstart A - B | jumpstart Holm p | area A - B (unadj.) | area (Bonferroni) | p | "
+          "Holm p | flag Holm |")
+    print("|---|---|---|---|---|---|---|---|---|")
     default = load_runs(base / "rules_default")
     present = [n for n in RULES if (base / n).is_dir()]
     comps = [compare_runs(load_runs(base / n), default, resamples=RESAMPLES) for n in present]
-    diffs = []
+    diffs, jumps = [], []
     for name in present:
         a = load_runs(base / name)
         pa, pb = pair_keys(a.keys, default.keys)  # type: ignore[misc]
         diffs.append(a.curves[pa].sum(axis=1) - default.curves[pb].sum(axis=1))
+        jumps.append(a.curves[pa, 0] - default.curves[pb, 0])
     tests = cell_tests(diffs)
-    for name, c, t in zip(present, comps, tests, strict=True):
-        print(f"| {RULES[name]} | {c.n_a} | {fmt(c.differences['jumpstart'])} | {fmt(c.differences['area'], 0)} | "
+    for name, c, t, j in zip(present, comps, tests, cell_tests(jumps), strict=True):
+        print(f"| {RULES[name]} | {c.n_a} | {fmt(c.differences['jumpstart'])} | {j['p_holm']:.2g} | "
+              f"{fmt(c.differences['area'], 0)} | "
               f"[{t['low_bonferroni']:+.0f}, {t['high_bonferroni']:+.0f}] | {t['p']:.2g} | {t['p_holm']:.2g} | "
               f"{t['flag_holm']} |")
+    print()
+    for name in present:  # each replicate's area difference against the default, beside the pooled one
+        reps = sorted((base / name).glob("rep_*"))
+        cells = [fmt(compare_runs(load_runs(rep / name), load_runs(base / "rules_default" / rep.name / "rules_default"),
+                                  resamples=RESAMPLES).differences["area"], 0) for rep in reps]
+        if cells:
+            print(f"- {RULES[name]}, area against the default per replicate (95% paired t): " + "; ".join(cells))
     print()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
     for ax, metric, label in ((left, "jumpstart", "jumpstart (food, 1st episode)"),

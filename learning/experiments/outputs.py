@@ -58,8 +58,8 @@ def finish(spec: Any, arms: tuple[str, ...], plan: Any, done: dict[int, dict[str
     """The result of an experiment whose runs are all ``done`` (its outputs written in ``directory``, if any)."""
     if isinstance(plan, TeamPlan):
         curves = plan.curves(done)
-        metrics = {**team_metrics(arms, curves), "pairing": team_pairing_record(spec.seed, arms, spec.runs)}
-        result = ExperimentResult(spec, arms, curves, metrics, config, plan.tables(done) if save_tables else {})
+        team = {**team_metrics(arms, curves), "pairing": team_pairing_record(spec.seed, arms, spec.runs)}
+        result = ExperimentResult(spec, arms, curves, team, config, plan.tables(done) if save_tables else {})
         if directory is not None:
             write_outputs(result, directory, plan)
         return result
