@@ -31,3 +31,5 @@ semiotics run examples/questions.sign --experiment rules_default --experiment ru
     --experiment rules_s100 --experiment rules_s10000 --replicate "$REPS" --out "$OUT/rules_rep" --jobs 2 -q
 semiotics run examples/paper.sign --experiment fig4_shared --experiment fig5_aggregate \
     --replicate "$REPS" --out "$OUT/replicated" --jobs 2 -q
+semiotics run examples/experience.sign --experiment fig4_average --experiment fig4_rules_1 --experiment fig4_rules_3 \
+    --experiment fig4_rules_10 --experiment fig4_rules_20 --replicate "$REPS" --out "$OUT/experience_rep" --jobs 2 -q

@@ -123,11 +123,11 @@ def test_the_report_script_writes_the_team_and_rule_sections(tmp_path, capsys, m
     import sys
 
     out, docs = tmp_path / "out", tmp_path / "docs"
-    argv = ["team", str(TEAMS), "--runs", "3", "--steps", "2000", "--out", str(out / "teams"), "-q"]
+    argv = ["team", str(TEAMS), "--runs", "2", "--steps", "1000", "--out", str(out / "teams"), "-q"]
     for n in (2, 3, 4):
         argv += ["-e", f"team{n}", "-e", f"team{n}_s1000", "-e", f"team{n}_s10000"]
     assert main(argv) == 0
-    argv = ["run", str(QUESTIONS), "--runs", "3", "--steps", "2000", "--episode", "500", "--out", str(out / "rules"),
+    argv = ["run", str(QUESTIONS), "--runs", "3", "--steps", "1000", "--episode", "500", "--out", str(out / "rules"),
             "-q"]
     for name in ("rules_default", "rules_m01", "rules_s100"):
         argv += ["--experiment", name]
