@@ -102,9 +102,8 @@ def test_an_experiment_interprets_its_model_once(file, experiment, monkeypatch):
     import semiotics.logic.inference as inference
     from semiotics import load
     from semiotics.learning.experiment import run_experiment
-    from tests.conftest import ROOT
-
     from semiotics.learning.experiments import run as runner
+    from tests.conftest import ROOT
 
     runner._interpretation.cache_clear()  # an earlier test in this process may have interpreted an equal model
     model = load(ROOT / "examples" / f"{file}.sign")
