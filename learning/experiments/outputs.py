@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from semiotics.files import atomic_write_bytes, atomic_write_text, output_directory
-from semiotics.learning.compare import pairing_record
+from semiotics.learning.compare import pairing_record, team_pairing_record
 from semiotics.learning.experiments.plan import TeamPlan, team_metrics, team_title
 from semiotics.learning.experiments.provenance import plain
 from semiotics.learning.metrics import arm_metrics, compare_arms
@@ -72,8 +72,9 @@ def finish(spec: Any, arms: tuple[str, ...], plan: Any, done: dict[int, dict[str
     transitions = _transitions(arms, plan, done, spec.runs) if save_transitions else {}
     if isinstance(plan, TeamPlan):
         curves = plan.curves(done)
-        result = ExperimentResult(spec, arms, curves, team_metrics(arms, curves), config,
-                                  plan.tables(done) if save_tables else {}, transitions)
+        team = {**team_metrics(arms, curves), "pairing": team_pairing_record(spec.seed, arms, spec.runs)}
+        result = ExperimentResult(spec, arms, curves, team, config, plan.tables(done) if save_tables else {},
+                                  transitions)
         if directory is not None:
             write_outputs(result, directory, plan)
         return result
