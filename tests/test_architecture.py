@@ -114,9 +114,6 @@ def test_an_experiment_interprets_its_model_once(file, experiment, monkeypatch):
         calls.append(1)
         return original(*args, **kwargs)
 
-    import semiotics.learning.experiments.run as runner
-
-    runner._interpretation.cache_clear()  # another test may have interpreted an equal model already
     runner._cached_plan.cache_clear()
     monkeypatch.setattr(inference, "evaluate_program", counting)
     run_experiment(model, experiment, runs=2, steps=300, episode=100)
