@@ -63,6 +63,8 @@ OPTIONS_FIRST = {
                  "-o", "{W}/t2.npz", PAPER],
     "experience": ["experience", "--agent", "typeA", "--table", "{W}/a.npz", "--max-rules", "2", PAPER, "rules"],
     "dynamics": ["dynamics", "--agent", "typeB", "--json", PAPER],
+    "plan": ["plan", "--agent", "xy", "--task", "collect:2", "--search", "astar", "--seed", "1", PAPER],
+    "pddl": ["pddl", "--agent", "xy", "--task", "collect:2", "-o", "{W}/pddl", "--seed", "1", PAPER],
     "compare": ["compare", "--metric", "jumpstart", "--resamples", "100", "{W}/run/fig4", "{W}/run/fig4:baseline"],
 }
 

@@ -114,8 +114,8 @@ def test_confirm_prints_every_rule_with_its_counts(tmp_path, capsys):
                  "-o", str(out)]) == 0
     assert "with teammates" in out.read_text()
     assert main(["experience", str(PAPER), "--agent", "typeB", "--transitions", str(path), "confirm",
-                 "--sign", "x"]) == 1
-    assert main(["experience", str(PAPER), "--agent", "typeB", "--table", str(path), "confirm"]) == 1
-    assert main(["experience", str(PAPER), "--agent", "typeB", "--transitions", str(path), "facts", "--team"]) == 1
+                 "--sign", "x"]) == 2
+    assert main(["experience", str(PAPER), "--agent", "typeB", "--table", str(path), "confirm"]) == 2
+    assert main(["experience", str(PAPER), "--agent", "typeB", "--transitions", str(path), "facts", "--team"]) == 2
     err = capsys.readouterr().err
     assert err.count("error:") == 3 and "Traceback" not in err

@@ -356,9 +356,10 @@ def _numeric_options():
             if not action.option_strings and action.nargs != "?":
                 required.append(action.choices[0] if action.choices else "x")
             elif action.required:
-                required += [action.option_strings[-1], next(iter(action.choices)) if action.choices else "x"]
+                value = "collect:2" if action.dest == "task" else next(iter(action.choices)) if action.choices else "x"
+                required += [action.option_strings[-1], value]
         for action in sub._actions:
-            if action.option_strings and action.type not in (None, path_text) \
+            if action.option_strings and action.type not in (None, path_text) and action.dest != "task" \
                     and not isinstance(action, argparse._VersionAction):
                 yield command.name, required, action
 
