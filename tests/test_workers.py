@@ -48,8 +48,8 @@ SCRIPT = textwrap.dedent("""
     def main():
         pool = worker_pool(2, multiprocessing.get_context("fork"))
         pids = sorted(set(pool.map(pid, range(8))))
-        print(" ".join(map(str, pids)), flush=True)
-        try:
+        try:  # (the line inside: a Ctrl-C right after it is still this handler's)
+            print(" ".join(map(str, pids)), flush=True)
             time.sleep(120)
         except KeyboardInterrupt:
             pool.shutdown()
