@@ -32,7 +32,7 @@ from semiotics.grammar.syntax import (
     Var,
     format_value,
 )
-from semiotics.limits import current_limits
+from semiotics.limits import collector_paused, current_limits
 from semiotics.logic.checks import assignment, body_atoms
 from semiotics.logic.datalog import (
     DEFAULT_MAX_FACTS,
@@ -573,12 +573,13 @@ def evaluate(model: Model | None = None, *, clauses: tuple[Clause, ...] = (), fa
     arities = check_arities(rules, _arity_uses(given), queries)
     program = compile_program(rules)
     db = Database()
-    for segment in given:
-        if isinstance(segment, FactRun):
-            for predicate, columns in segment.columns.items():
-                db.add_rows(predicate, columns.rows, functools.partial(segment.positions, predicate))
-        else:
-            db.add_facts(map(_FACT_PARTS, segment))
+    with collector_paused():  # a tuple per given fact, all kept (see collector_paused)
+        for segment in given:
+            if isinstance(segment, FactRun):
+                for predicate, columns in segment.columns.items():
+                    db.add_rows(predicate, columns.rows, functools.partial(segment.positions, predicate))
+            else:
+                db.add_facts(map(_FACT_PARTS, segment))
     budget = current_limits().max_facts if max_facts is None else max_facts
     evaluate_program(program, db, provenance, budget)
     return Interpretation(model, db, program.clauses, arities)
