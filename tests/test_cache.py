@@ -55,12 +55,14 @@ def test_changed_sources_compile_into_a_fresh_folder(tmp_path):
 
 
 def test_a_run_writes_its_kernels_to_the_cache_folder_only(tmp_path):
-    """A tiny run compiles the kernels: the index files land in the cache folder, none beside the sources."""
+    """A compiled kernel's index file lands in the cache folder, none beside the sources (one small
+    kernel of the engine: where numba writes is set once, at import, for every kernel)."""
     cache = tmp_path / "cache"
     before = {p for p in ROOT.rglob("*.nbi")}
-    code = ("import sys; from semiotics.cli import main; "
-            f"sys.exit(main(['run', 'examples/paper.sign', '-e', 'fig4', '--runs', '2', '--steps', '2000', "
-            f"'-o', {str(tmp_path / 'out')!r}, '-q']))")
+    code = ("import numpy as np; from semiotics.learning.engine import note; "
+            "slots = np.full((8, 2), -1, dtype=np.int64); slots[:, 1] = 0; "
+            "assert note(slots, 5) == 1 and note(slots, 5) == 0")
     _python(code, _env(XDG_CACHE_HOME=str(cache)))
-    assert list((cache / "semiotics" / "numba").rglob("*.nbi"))
+    found = list((cache / "semiotics" / "numba").rglob("*.nbi"))
+    assert found and all("engine" in p.name for p in found)
     assert {p for p in ROOT.rglob("*.nbi")} == before
