@@ -33,6 +33,7 @@ same lookahead as a policy for the Gymnasium env.
 from __future__ import annotations
 
 import math
+import os
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -486,8 +487,8 @@ class SignPlanner:
     def __init__(self, model_file: Any, world: str = "paper", agent: str = "typeB", lookahead: int = 1,
                  gamma: float = 0.9, table: np.ndarray | None = None, seed: int = 0) -> None:
         from semiotics.logic.inference import evaluate
+        from semiotics.model import Model, load
         from semiotics.model.settings import MAX_LOOKAHEAD
-        from semiotics.worlds.envs.base import load_model
         from semiotics.worlds.sensing import build_observer
 
         if isinstance(lookahead, bool) or not isinstance(lookahead, (int, np.integer)) or \
@@ -495,7 +496,12 @@ class SignPlanner:
             raise ConfigurationError(f"lookahead must be an integer in 1..{MAX_LOOKAHEAD}, not {lookahead!r}")
         if isinstance(gamma, bool) or not isinstance(gamma, (int, float)) or not 0.0 <= gamma <= 1.0:
             raise ConfigurationError(f"gamma must be a number in [0, 1], not {gamma!r}")
-        loaded = load_model(model_file)
+        if isinstance(model_file, Model):
+            loaded = model_file
+        elif isinstance(model_file, (str, os.PathLike)):
+            loaded = load(model_file)
+        else:
+            raise ConfigurationError(f"model_file must be a Model, a path or source text, not {type(model_file).__name__}")
         interpretation = evaluate(loaded)
         self.observer = build_observer(interpretation, agent, loaded.world(world))
         learner = LearnerSpec("planner", lookahead=int(lookahead), model="signs")
