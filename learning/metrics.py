@@ -221,7 +221,8 @@ def transfer_ratio(area_target: np.ndarray, area_baseline: np.ndarray, *, confid
         half = float(stats.t.ppf(0.5 + confidence / 2, n - 1) * d.std(ddof=1) / (np.sqrt(n) * abs(mean_b)))
         rng = np.random.default_rng(seed)
         picks = rng.integers(0, n, size=(resamples, n))
-        boots = t[picks].mean(axis=1) / b[picks].mean(axis=1) - 1.0
+        with np.errstate(divide="ignore", invalid="ignore"):  # a resample of zero baselines: dropped below
+            boots = t[picks].mean(axis=1) / b[picks].mean(axis=1) - 1.0
         low, high = np.quantile(boots[np.isfinite(boots)], [(1 - confidence) / 2, (1 + confidence) / 2])
     else:
         half, low, high = float("nan"), float("nan"), float("nan")

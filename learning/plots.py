@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from semiotics.errors import DataError
+from semiotics.files import read_output_text
 from semiotics.limits import current_limits, how_to_raise
 from semiotics.positions import Position
 
@@ -161,12 +162,11 @@ def read_curves_csv(path: str | Path) -> tuple[tuple[str, ...], np.ndarray]:
     limits = current_limits()
     if path.exists() and not path.is_file():
         raise DataError("cannot read curves: not a regular file", Position(shown, 0, 0))
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as err:
-        raise DataError(f"cannot read curves: {err.strerror or err}", Position(shown, 0, 0)) from None
-    except UnicodeDecodeError:
-        raise DataError("cannot read curves: not UTF-8 text", Position(shown, 0, 0)) from None
+    try:  # (a regular file, not through a link, never blocking on a FIFO, at most the file limit)
+        lines = read_output_text(path).splitlines()
+    except DataError as err:
+        raise DataError(f"cannot read curves: {err.message.removeprefix('cannot read: ')}",
+                        Position(shown, 0, 0)) from None
     if not lines or lines[0].strip() != "arm,run,episode,food":
         raise DataError("not a curves file: the first line must be 'arm,run,episode,food'", Position(shown, 1, 1))
     rows: dict[str, dict[int, dict[int, float]]] = {}

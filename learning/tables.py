@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from semiotics.errors import DataError
-from semiotics.files import atomic_write_bytes
+from semiotics.files import atomic_write_bytes, json_depth_ok
 from semiotics.limits import FLOAT_LIMIT, check_table_entries, current_limits, how_to_raise
 from semiotics.network.actions import PAPER_ACTIONS
 from semiotics.positions import Position
@@ -85,27 +85,6 @@ def data_error(path: str, message: str, hint: str | None = None) -> DataError:
     return DataError(message, Position(path, 0, 0), hint)
 
 
-def _json_depth_ok(text: str, limit: int) -> bool:
-    """Whether the brackets of a JSON text nest at most ``limit`` deep (strings skipped)."""
-    depth = 0
-    in_string = escaped = False
-    for ch in text:
-        if in_string:
-            if escaped:
-                escaped = False
-            elif ch == "\\":
-                escaped = True
-            elif ch == '"':
-                in_string = False
-        elif ch == '"':
-            in_string = True
-        elif ch in "[{":
-            depth += 1
-            if depth > limit:
-                return False
-        elif ch in "]}":
-            depth -= 1
-    return True
 
 
 def read_meta(archive: zipfile.ZipFile, shown: str) -> dict[str, Any]:
@@ -121,7 +100,7 @@ def read_meta(archive: zipfile.ZipFile, shown: str) -> dict[str, Any]:
     if meta_array.dtype.kind not in "US" or meta_array.shape != ():
         raise data_error(shown, f"damaged table description: a text was expected, not {meta_array.dtype} {meta_array.shape}")
     text = str(meta_array)
-    if not _json_depth_ok(text, limits.max_json_depth):
+    if not json_depth_ok(text, limits.max_json_depth):
         raise data_error(shown, f"damaged table description: JSON nested more than {limits.max_json_depth} deep",
                     how_to_raise("max_json_depth"))
     meta = json.loads(text)

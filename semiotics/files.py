@@ -20,7 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-from semiotics.errors import ConfigurationError, SignSyntaxError
+from semiotics.errors import ConfigurationError, DataError, SignSyntaxError
 from semiotics.positions import Position, Source
 
 __all__ = ["atomic_write", "atomic_write_text", "atomic_write_bytes", "decode_source", "ensure_directory",
@@ -185,6 +185,74 @@ def read_regular(path: str | os.PathLike[str], limit: int, *, follow: bool = Fal
             return handle.read(min(limit, info.st_size) + 1)[:limit]
     finally:
         os.close(fd)
+
+
+def json_depth_ok(text: str, limit: int) -> bool:
+    """Whether the brackets of a JSON text nest at most ``limit`` deep (strings skipped).
+
+    Examples
+    --------
+    >>> json_depth_ok('{"a": [1, "[[["]}', 2), json_depth_ok("[[[1]]]", 2)
+    (True, False)
+    """
+    depth = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > limit:
+                return False
+        elif ch in "]}":
+            depth -= 1
+    return True
+
+
+def read_output_text(path: str | os.PathLike[str]) -> str:
+    """The text of a file an earlier run wrote (``curves.csv``, ``config.json``, ``metrics.json``):
+    a regular file, not read through a link, never blocking on a FIFO, at most the file-size limit.
+
+    Raises
+    ------
+    DataError
+        In one line naming the file.
+    """
+    from semiotics.limits import current_limits
+
+    shown = os.fspath(path)
+    try:
+        data = read_regular(path, current_limits().max_file_bytes)
+    except OSError as err:
+        raise DataError(f"cannot read: {err.strerror or err}", Position(shown, 0, 0)) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise DataError("cannot read: not UTF-8 text", Position(shown, 0, 0)) from None
+
+
+def read_output_json(path: str | os.PathLike[str]) -> object:
+    """:func:`read_output_text`, parsed as JSON nested at most ``max_json_depth`` deep."""
+    import json
+
+    from semiotics.limits import current_limits, how_to_raise
+
+    text = read_output_text(path)
+    limit = current_limits().max_json_depth
+    if not json_depth_ok(text, limit):
+        raise DataError(f"JSON nested more than {limit} deep", Position(os.fspath(path), 0, 0),
+                        how_to_raise("max_json_depth"))
+    try:
+        return json.loads(text)
+    except ValueError as err:
+        raise DataError(f"not JSON ({str(err)[:80]})", Position(os.fspath(path), 0, 0)) from None
 
 
 def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> None:

@@ -1,16 +1,26 @@
+import atexit
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data"
 PAPER = ROOT / "examples" / "paper.sign"
 
-# The checkpoint secret of the tests: a file of their own, not the user's (semiotics.learning.experiments.checkpoints).
-os.environ.setdefault("SEMIOTICS_CHECKPOINT_SECRET",
-                      os.path.join(tempfile.mkdtemp(prefix="semiotics-tests-"), "checkpoint.secret"))
+# The checkpoint secret of the tests: a file of their own, not the user's (semiotics.learning.experiments.checkpoints),
+# in a folder removed when the test process ends.
+if "SEMIOTICS_CHECKPOINT_SECRET" not in os.environ:
+    _SECRET_FOLDER = tempfile.mkdtemp(prefix="semiotics-tests-")
+    atexit.register(shutil.rmtree, _SECRET_FOLDER, True)
+    os.environ["SEMIOTICS_CHECKPOINT_SECRET"] = os.path.join(_SECRET_FOLDER, "checkpoint.secret")
+
+# Hypothesis keeps no example database (it would write .hypothesis/ into the folder the tests run from).
+settings.register_profile("semiotics", database=None)
+settings.load_profile("semiotics")
 
 # Fixtures under tests/data include the examples ("../../examples/paper.sign"): outside
 # their folder, so the examples folder is named as an include path (as --include-path does).

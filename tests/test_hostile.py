@@ -709,3 +709,60 @@ def test_a_checkpoint_secret_that_is_a_link_or_not_private_is_refused(genuine, t
     code, _, err, _ = semiotics(*CHECKPOINT_RUN, "--resume", cwd=tmp_path,
                                 env={"SEMIOTICS_CHECKPOINT_SECRET": str(tmp_path / "link")}, bound=RUN_BOUND)
     assert code == 1 and "cannot read the checkpoint secret" in err and "Traceback" not in err, err
+
+
+# ---- the outputs an earlier run wrote, read back (red-team review of the merged main) -----------------------
+
+HELLO = ROOT / "examples" / "hello.sign"
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """An experiment's output folder, written once for the cases below."""
+    out = tmp_path_factory.mktemp("finished")
+    code, _, err, _ = semiotics("run", HELLO, "--runs", "2", "--steps", "2000", "-o", out, "-q")
+    assert code == 0, err
+    return out / "seer_to_walker"
+
+
+def _copy(finished, tmp_path, name):
+    folder = tmp_path / "copy"
+    shutil.copytree(finished, folder)
+    (folder / name).unlink()
+    return folder
+
+
+def test_report_refuses_a_fifo_or_a_link_in_place_of_metrics_json(finished, tmp_path):
+    folder = _copy(finished, tmp_path, "metrics.json")
+    os.mkfifo(folder / "metrics.json")
+    code, _, err, seconds = semiotics("report", folder, bound=30)
+    assert code == 1 and "not a regular file" in err and seconds < 30, err
+    (folder / "metrics.json").unlink()
+    (folder / "metrics.json").symlink_to(finished / "metrics.json")
+    code, _, err, _ = semiotics("report", folder)
+    assert code == 1 and "symbolic link" in err and "Traceback" not in err, err
+
+
+def test_plot_does_not_read_curves_through_a_link(finished, tmp_path):
+    folder = _copy(finished, tmp_path, "curves.csv")
+    (folder / "curves.csv").symlink_to(finished / "curves.csv")
+    code, _, err, _ = semiotics("plot", folder, "-o", tmp_path / "x.png")
+    assert code == 1 and "symbolic link" in err and not (tmp_path / "x.png").exists(), err
+
+
+@pytest.mark.parametrize("config", ["[" * 100_000, '{"experiment": {"name": "x", "smooth": 1e300}}'])
+def test_plot_draws_with_a_damaged_config_and_says_so(finished, tmp_path, config):
+    folder = _copy(finished, tmp_path, "config.json")
+    (folder / "config.json").write_text(config)
+    code, out, err, _ = semiotics("plot", folder, "-o", tmp_path / "x.png")
+    assert code == 0 and "Traceback" not in err, err
+    assert (tmp_path / "x.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_a_fifo_checkpoint_secret_is_refused_before_any_run(tmp_path):
+    secret = tmp_path / "secret"
+    os.mkfifo(secret)
+    code, _, err, seconds = semiotics("run", HELLO, "--runs", "2", "--steps", "2000", "-o", tmp_path / "out", "-q",
+                                      env={"SEMIOTICS_CHECKPOINT_SECRET": str(secret)}, bound=60)
+    assert code == 1 and "not a regular file" in err and "Traceback" not in err, err
+    assert not list((tmp_path / "out").rglob("run_*.npz"))

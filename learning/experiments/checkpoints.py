@@ -83,12 +83,15 @@ def checkpoint_secret() -> bytes:
     found = _SECRETS.get(path)
     if found is not None:
         return found
-    hint = f"delete {path} (a new secret is made; run files signed with the old one are computed again)"
+    hint = (f"if {path} is a secret this project made, delete it (a new one is made; run files signed "
+            "with the old one are computed again); else point SEMIOTICS_CHECKPOINT_SECRET at a private file")
+    # Never blocking: a FIFO planted there is refused by the fstat below, not waited on.
+    flags = os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NONBLOCK", 0)
     try:
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0))
+        fd = os.open(path, flags)
     except FileNotFoundError:
         _create_secret(path)
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0))
+        fd = os.open(path, flags)
     except OSError as err:
         raise ConfigurationError(f"cannot read the checkpoint secret {path}: {err.strerror or err}", None,
                                  hint) from None
@@ -99,7 +102,11 @@ def checkpoint_secret() -> bytes:
         if hasattr(os, "getuid") and (info.st_uid != os.getuid() or info.st_mode & 0o077):
             raise ConfigurationError(f"the checkpoint secret {path} is not private to you (owner {info.st_uid}, "
                                      f"mode {stat.S_IMODE(info.st_mode):o})", None, hint)
-        secret = os.read(fd, _SECRET_BYTES + 1)
+        try:
+            secret = os.read(fd, _SECRET_BYTES + 1)
+        except OSError as err:
+            raise ConfigurationError(f"cannot read the checkpoint secret {path}: {err.strerror or err}", None,
+                                     hint) from None
     finally:
         os.close(fd)
     if len(secret) != _SECRET_BYTES:

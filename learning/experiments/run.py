@@ -29,7 +29,13 @@ import numpy as np
 
 from semiotics.errors import ConfigurationError, SemioticsError
 from semiotics.learning.budget import check_budget, check_team_budget
-from semiotics.learning.experiments.checkpoints import lock_folder, prepare_runs, save_run, write_run
+from semiotics.learning.experiments.checkpoints import (
+    checkpoint_secret,
+    lock_folder,
+    prepare_runs,
+    save_run,
+    write_run,
+)
 from semiotics.learning.experiments.outputs import ExperimentResult, check_output_folders, finish
 from semiotics.learning.experiments.plan import TeamPlan, arm_names, make_plan
 from semiotics.learning.experiments.provenance import (
@@ -203,6 +209,7 @@ def run_experiment(
     key = checkpoint_key(config, save_tables, save_transitions)
     if directory is not None:
         refuse_other_settings(directory, config, key, force=force, resume=resume)
+        checkpoint_secret()  # (a bad secret is refused before any run, not when the first run file is signed)
     lock = lock_folder(directory) if directory is not None else None
     try:
         if directory is not None:

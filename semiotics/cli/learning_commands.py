@@ -426,8 +426,7 @@ def _plot_args(p: argparse.ArgumentParser) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    import json
-
+    from semiotics.files import read_output_json
     from semiotics.learning.plots import curves_png, experiment_title, overlay_png, read_curves_csv
 
     if args.output and args.output != "-" and Path(args.output).suffix.lower() != ".png":
@@ -441,16 +440,19 @@ def _plot(args: argparse.Namespace) -> int:
         arms, curves = read_curves_csv(directory / "curves.csv")
         title = directory.name
         config_path = directory / "config.json"
-        if config_path.is_file():
+        if config_path.is_file() or config_path.is_symlink():
             try:
-                config = json.loads(config_path.read_text(encoding="utf-8"))
-                experiment = config["experiment"]
-                palette += [str(name) for name in config.get("palette", ())]
+                config = read_output_json(config_path)
+                experiment = config["experiment"]  # type: ignore[index]
+                palette += [str(name) for name in config.get("palette", ())]  # type: ignore[attr-defined]
                 title = experiment_title(experiment)
                 if smooth is None and len(args.dirs) == 1:
-                    smooth = int(experiment.get("smooth", 1))
-            except (ValueError, KeyError, TypeError):
+                    smooth = experiment.get("smooth", 1)
+                    if isinstance(smooth, bool) or not isinstance(smooth, int) or not 1 <= smooth <= 10_000:
+                        raise TypeError("smooth")
+            except (DataError, ValueError, KeyError, TypeError, AttributeError):
                 title = f"{directory.name} (config.json unreadable: settings not shown)"
+                smooth = None
         loaded.append((directory.name, arms, curves, title))
     if len(loaded) == 1:
         name, arms, curves, title = loaded[0]
@@ -561,14 +563,13 @@ def _report_rows(metrics: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
 
 
 def _report(args: argparse.Namespace) -> int:
-    import json
-
     from semiotics.cli.output import out
+    from semiotics.files import read_output_json
 
     for d in args.dirs:
         path = Path(d) / "metrics.json"
         try:
-            metrics = json.loads(path.read_text(encoding="utf-8"))
+            metrics: Any = read_output_json(path)
             header, rows = _report_rows(metrics)
             threshold = metrics["target_vs_baseline"]["threshold"]
         except OSError as err:

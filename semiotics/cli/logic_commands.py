@@ -214,7 +214,9 @@ def _generates(args: argparse.Namespace) -> int:
     shown = 0
     for state in mapping.generates(args.state):
         if args.limit is not None and shown >= args.limit:
-            # Said on standard error: standard output stays one state per line.
+            # Said on standard error: standard output stays one state per line (flushed first, so that
+            # the two streams merged into one keep their order).
+            sys.stdout.flush()
             sys.stderr.write(f"... {shown} of {mapping.count(args.state)} source states shown (--limit {args.limit})\n")
             break
         sys.stdout.write(",".join(_labels(mapping.source_axes, state)) + "\n")
