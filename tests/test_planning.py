@@ -232,7 +232,8 @@ def test_bad_plan_settings_are_positioned_errors(text, message):
 def test_plan_settings_parse_and_format():
     from semiotics.model.formatting import _learner
 
-    model = load("learner g { plan lookahead 2 dyna 5; model both }\nlearner h { model from typeA; plan dyna 3 }")
+    model = load("sign C { percept cell(0, 0) }\nsign typeA { percept C }\n"
+                 "learner g { plan lookahead 2 dyna 5; model both }\nlearner h { model from typeA; plan dyna 3 }")
     g, h = model.learner("g"), model.learner("h")
     assert (g.lookahead, g.dyna, g.model, g.plans) == (2, 5, "both", True)
     assert (h.lookahead, h.dyna, h.model, h.model_source) == (0, 3, "from", "typeA")
@@ -324,3 +325,12 @@ def test_an_experiment_with_a_model_from_another_agent_is_refused_before_it_runs
     with pytest.raises(ConfigurationError, match="recorded transitions") as err:
         run_experiment(model, "bad", runs=1, steps=100, episode=100)
     assert err.value.position is not None and err.value.position.line == 25
+
+
+def test_model_from_an_unknown_agent_is_refused_at_the_learner(tmp_path):
+    from semiotics.errors import SemioticsError
+
+    text = PAPER.read_text().replace("learner greedy {", "learner pl { plan lookahead 1; model from typeX }\nlearner greedy {", 1)
+    with pytest.raises(SemioticsError, match="unknown agent 'typeX'") as info:
+        load(text, name="pl.sign")
+    assert str(info.value).startswith("pl.sign:") and "did you mean 'type" in str(info.value)

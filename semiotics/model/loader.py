@@ -602,6 +602,20 @@ def _check_clause(clause: Clause, errors: list[SemioticsError]) -> None:
             )
 
 
+def _check_model_source(learner: LearnerSpec, signs: dict[str, Sign], errors: list[SemioticsError]) -> None:
+    """``model from AGENT`` names an agent sign of the file."""
+    if learner.model != "from" or learner.model_source is None:
+        return
+    sign = signs.get(learner.model_source)
+    if sign is None or sign.kind != "agent":
+        errors.append(SignReferenceError(
+            f"learner '{learner.name}' plans with the model of unknown agent '{learner.model_source}'" if sign is None
+            else f"learner '{learner.name}': '{learner.model_source}' is not an agent (it is an {sign.kind} sign)",
+            learner.position,
+            did_you_mean(learner.model_source, {s.name for s in signs.values() if s.kind == "agent"}),
+        ))
+
+
 def raise_collected(errors: list[SemioticsError]) -> None:
     """Raise the one error, or an :class:`ErrorGroup` of several."""
     if len(errors) == 1:
@@ -683,6 +697,8 @@ def build_model_parts(statements: list[Statement]) -> dict[str, object]:
         _check_experiment(experiment, signs, worlds, learners, errors)
     for team in teams.values():
         _check_team(team, signs, worlds, learners, errors)
+    for learner in learners.values():
+        _check_model_source(learner, signs, errors)
     raise_collected(errors)
     facts: list[tuple[Fact, ...] | FactRun] = [tuple(sign_facts(signs.values()))]
     for clause in clauses:
